@@ -100,7 +100,7 @@ bool fitFloorPlane(const std::vector<Eigen::Vector3d>& points, const Eigen::Vect
 
 CalibrationFrontEnd::CalibrationFrontEnd(const SensorGeometry& geometry, const CalibrationParameters& prior,
                                          const FrontEndOptions& options)
-    : geometry_(geometry), prior_(prior), options_(options), nav_(options.nav), lidar_(options.lidar) {}
+    : geometry_(geometry), prior_(prior), options_(options), nav_(options.nav), nav_second_(options.nav), lidar_(options.lidar) {}
 
 CalibrationFrontEnd::~CalibrationFrontEnd() = default;
 
@@ -141,18 +141,90 @@ void CalibrationFrontEnd::addNavScan(const odometry::LaserScan2D& scan) {
   if (!options_.use_nav) return;
   ++stats_.scans;
   const odometry::NavOdometryResult r = nav_.process(scan);
-  if (!r.ok && r.message.find("match failed") == std::string::npos) {
-    ++stats_.scans_rejected;
-    note("nav_scan " + fmt(scan.stamp) + " s: " + r.message);
-    return;
-  }
   if (!r.ok) {
-    // Lost: the increment into the next good scan is not a measurement.
-    ++stats_.scans_lost;
+    if (r.message.find("match failed") == std::string::npos) ++stats_.scans_rejected;
+    else ++stats_.scans_lost;  // the increment into the next good scan is not a measurement
     note("nav_scan " + fmt(scan.stamp) + " s: " + r.message);
+    if (options_.nav_two_pass) {
+      // The chain of first-pass poses breaks here: finish what is held back.
+      finish();
+      second_connected_ = false;
+    }
     nav_connected_ = false;
     return;
   }
+  if (!options_.nav_two_pass) {
+    addNavSample(r, scan);
+    return;
+  }
+  pending_.push_back({scan, r.pose});
+  if (pending_.size() == 2 && data_.nav.empty() && second_connected_) {
+    navSecondPass(nullptr, pending_[0], &pending_[1]);  // the very first scan
+  } else if (pending_.size() == 3) {
+    navSecondPass(&pending_[0], pending_[1], &pending_[2]);
+    pending_.erase(pending_.begin());
+  }
+}
+
+void CalibrationFrontEnd::finish() {
+  if (pending_.empty()) return;
+  if (pending_.size() == 1) {
+    if (data_.nav.empty() || !second_connected_) navSecondPass(nullptr, pending_[0], nullptr);
+  } else {
+    navSecondPass(&pending_[0], pending_[1], nullptr);
+  }
+  pending_.clear();
+}
+
+void CalibrationFrontEnd::navSecondPass(const PendingScan* before, const PendingScan& scan, const PendingScan* after) {
+  using odometry::logSE2;
+  // Body twist of the increment a -> b over its time, in a's frame.
+  auto twist = [](const PendingScan& a, const PendingScan& b) {
+    const double c = std::cos(a.pose.z()), s = std::sin(a.pose.z());
+    const Eigen::Vector2d d = b.pose.head<2>() - a.pose.head<2>();
+    const Eigen::Vector3d inc(c * d.x() + s * d.y(), -s * d.x() + c * d.y(),
+                              std::remainder(b.pose.z() - a.pose.z(), 2 * M_PI));
+    return Eigen::Vector3d(logSE2(inc) / (b.scan.stamp - a.scan.stamp));
+  };
+  odometry::ScanMotionHint hint;
+  if (before && after) {
+    // The interval before is centred half a period before the stamp, the one
+    // after (the scan itself) half a period after: interpolate to the stamp.
+    Eigen::Vector3d vb = twist(*before, scan);
+    const double dyaw = std::remainder(scan.pose.z() - before->pose.z(), 2 * M_PI);
+    const double c = std::cos(dyaw), s = std::sin(dyaw);
+    vb.head<2>() = Eigen::Vector2d(c * vb.x() + s * vb.y(), -s * vb.x() + c * vb.y());  // into this scan's frame
+    const Eigen::Vector3d vf = twist(scan, *after);
+    const double half = 0.5 * (after->scan.stamp - before->scan.stamp);
+    hint.velocity = 0.5 * (vb + vf);
+    hint.acceleration = (vf - vb) / half;
+  } else if (after) {
+    hint.velocity = twist(scan, *after);
+  } else if (before) {
+    hint.velocity = twist(*before, scan);
+  }
+  if (before && second_connected_ && !data_.nav.empty()) {
+    hint.has_increment = true;
+    const double c = std::cos(before->pose.z()), s = std::sin(before->pose.z());
+    const Eigen::Vector2d d = scan.pose.head<2>() - before->pose.head<2>();
+    hint.increment = Eigen::Vector3d(c * d.x() + s * d.y(), -s * d.x() + c * d.y(),
+                                     std::remainder(scan.pose.z() - before->pose.z(), 2 * M_PI));
+  }
+  if (!second_connected_) nav_second_.reset();  // a new chain: a new odometry frame
+  const odometry::NavOdometryResult r = nav_second_.process(scan.scan, hint);
+  if (!r.ok) {
+    ++stats_.scans_lost;
+    note("nav_scan " + fmt(scan.scan.stamp) + " s (second pass): " + r.message);
+    second_connected_ = false;
+    nav_connected_ = false;
+    return;
+  }
+  second_connected_ = true;
+  addNavSample(r, scan.scan);
+}
+
+void CalibrationFrontEnd::addNavSample(const odometry::NavOdometryResult& r, const odometry::LaserScan2D& scan) {
+  (void)scan;
   OdometrySample s;
   s.stamp = r.stamp;
   s.pose = planarPose(r.pose.x(), r.pose.y(), r.pose.z());

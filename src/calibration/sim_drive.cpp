@@ -85,6 +85,7 @@ SimDriveResult runSimulatedCalibrationDrive(const SimDriveConfig& cfg, const Fro
   c.noise = cfg.noise;
   c.velodyne = cfg.velodyne;
   c.imu = false;
+  c.ground_truth_rate = 500;  // for front-end error analysis (SimDriveResult::ground_truth)
   c.threads = cfg.threads;
   c.gimbal_initial_command = true;
   c.gimbal_initial.mode = sim::GimbalCommandData::ANGLE;
@@ -121,6 +122,7 @@ SimDriveResult runSimulatedCalibrationDrive(const SimDriveConfig& cfg, const Fro
   o.ground_truth = [&](const sim::GroundTruthSample& s) {
     truth_pose = s.pose;
     have_truth = true;
+    out.ground_truth.push_back({s.time, s.pose.x, s.pose.y, s.pose.yaw});
   };
   o.wheel_odom = [&](const sim::WheelOdomSample& s) { fe.addWheel(s.stamp, s.pose.x, s.pose.y, s.pose.yaw); };
   o.joint_state = [&](const sim::GimbalSample& s) { fe.addGimbal(s.stamp, s.state.measured_angle); };
@@ -144,10 +146,12 @@ SimDriveResult runSimulatedCalibrationDrive(const SimDriveConfig& cfg, const Fro
   };
   sim.setOutputs(o);
 
-  const double lap = 8 * M_PI * cfg.radius;
+  const double lap = 4 * M_PI * cfg.radius;  // two circles
   const int laps = static_cast<int>(std::ceil(cfg.duration * cfg.speed * (1 + cfg.speed_variation) / lap)) + 1;
   sim::RouteFollowerParams rp;
   rp.speed = cfg.speed;
+  // The loops cross themselves: project onto the route only just ahead.
+  rp.projection_window = 2.0;
   sim::RouteFollower follower(figureEight(cfg.cx, cfg.cy, cfg.radius, laps), rp);
 
   const double t0 = sim.time();
@@ -173,6 +177,7 @@ SimDriveResult runSimulatedCalibrationDrive(const SimDriveConfig& cfg, const Fro
     sim.commandVelocity(v, w);
     sim.runUntil(sim.time() + 0.02);
   }
+  fe.finish();
   out.data = fe.data();
   out.stats = fe.stats();
   out.distance = sim.distanceDriven();

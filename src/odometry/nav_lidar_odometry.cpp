@@ -181,6 +181,11 @@ struct PointToLine {
 
 std::vector<Eigen::Vector2d> scanToPoints(const LaserScan2D& scan, double min_range, double max_range,
                                           const Eigen::Vector3d& v, bool deskew) {
+  return scanToPoints(scan, min_range, max_range, v, Eigen::Vector3d::Zero(), deskew);
+}
+
+std::vector<Eigen::Vector2d> scanToPoints(const LaserScan2D& scan, double min_range, double max_range,
+                                          const Eigen::Vector3d& v, const Eigen::Vector3d& acc, bool deskew) {
   std::vector<Eigen::Vector2d> out;
   out.reserve(scan.ranges.size());
   const double lo = std::max(min_range, static_cast<double>(scan.range_min));
@@ -192,7 +197,7 @@ std::vector<Eigen::Vector2d> scanToPoints(const LaserScan2D& scan, double min_ra
     Eigen::Vector2d p(r * std::cos(a), r * std::sin(a));
     if (deskew && scan.time_increment > 0) {
       const double t = static_cast<double>(i) * scan.time_increment;
-      p = apply(expSE2(v * t), p);
+      p = apply(expSE2(v * t + acc * (0.5 * t * t)), p);
     }
     out.push_back(p);
   }
@@ -268,7 +273,13 @@ void NavLidarOdometry::reset() {
 // with a submap line (corners, clutter and noise have no normal).
 constexpr double kMinInlierRatio = 0.1;
 
-NavOdometryResult NavLidarOdometry::process(const LaserScan2D& scan) {
+NavOdometryResult NavLidarOdometry::process(const LaserScan2D& scan) { return processScan(scan, nullptr); }
+
+NavOdometryResult NavLidarOdometry::process(const LaserScan2D& scan, const ScanMotionHint& hint) {
+  return processScan(scan, &hint);
+}
+
+NavOdometryResult NavLidarOdometry::processScan(const LaserScan2D& scan, const ScanMotionHint* hint) {
   Impl& m = *impl_;
   const NavOdometryOptions& o = m.o;
   NavOdometryResult res;
@@ -280,7 +291,9 @@ NavOdometryResult NavLidarOdometry::process(const LaserScan2D& scan) {
   const double dt = m.initialized ? scan.stamp - m.last_stamp : 0.0;
   // A long gap: the constant-velocity model no longer holds.
   if (dt > 0.5) m.velocity.setZero();
-  std::vector<Eigen::Vector2d> pts = voxelFilter(scanToPoints(scan, o.min_range, o.max_range, m.velocity, o.deskew), o.voxel);
+  std::vector<Eigen::Vector2d> pts =
+      hint ? voxelFilter(scanToPoints(scan, o.min_range, o.max_range, hint->velocity, hint->acceleration, o.deskew), o.voxel)
+           : voxelFilter(scanToPoints(scan, o.min_range, o.max_range, m.velocity, o.deskew), o.voxel);
   res.points = static_cast<int>(pts.size());
   if (static_cast<int>(pts.size()) < o.min_points) {
     res.message = "only " + std::to_string(pts.size()) + " usable returns (need " + std::to_string(o.min_points) + ")";
@@ -298,7 +311,8 @@ NavOdometryResult NavLidarOdometry::process(const LaserScan2D& scan) {
     res.covariance = Eigen::Matrix3d::Zero();
     return res;
   }
-  const Eigen::Vector3d predicted = compose(m.pose, expSE2(m.velocity * dt));
+  const Eigen::Vector3d predicted =
+      hint && hint->has_increment ? compose(m.pose, hint->increment) : compose(m.pose, expSE2(m.velocity * dt));
   Eigen::Vector3d x = predicted;
 
   // Point-to-line refinement, correspondences re-found each round with a
@@ -317,14 +331,15 @@ NavOdometryResult NavLidarOdometry::process(const LaserScan2D& scan) {
   // error back into the next scan (a sawtooth along the track): after the
   // first match the scan is deskewed again with the velocity over the
   // interval that ends at this scan, and matched once more.
-  const int passes = (o.deskew && scan.time_increment > 0) ? 2 : 1;
+  // With the motion given from outside the first deskew is already the best.
+  const int passes = (!hint && o.deskew && scan.time_increment > 0) ? 2 : 1;
   for (int pass = 0; pass < passes; ++pass) {
     if (pass > 0) {
       const Eigen::Vector3d v = logSE2(compose(inverse(m.pose), x)) / dt;
       pts = voxelFilter(scanToPoints(scan, o.min_range, o.max_range, v, o.deskew), o.voxel);
       if (static_cast<int>(pts.size()) < o.min_points) break;
     }
-    x = m.correlativeSearch(pts, x);
+    if (!(hint && hint->has_increment)) x = m.correlativeSearch(pts, x);
     for (int it = 0; it < o.max_iterations; ++it) {
       const double gate = std::max(o.max_correspondence / 3.0,
                                    o.max_correspondence * (1.0 - static_cast<double>(it) / 4.0));

@@ -42,6 +42,7 @@ RouteCommand RouteFollower::update(const Pose2D& pose) {
   double best = std::numeric_limits<double>::infinity(), best_s = progress_;
   for (size_t i = 1; i < path_.size(); ++i) {
     if (s_[i] < progress_ - 1e-9) continue;
+    if (p_.projection_window > 0 && s_[i - 1] > progress_ + p_.projection_window) break;
     const Eigen::Vector2d a = path_[i - 1], d = path_[i] - path_[i - 1];
     const double len2 = d.squaredNorm();
     double u = len2 > 0 ? (p - a).dot(d) / len2 : 0;

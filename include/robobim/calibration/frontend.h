@@ -22,6 +22,12 @@ struct FrontEndOptions {
   odometry::NavOdometryOptions nav;
   odometry::GimbalOdometryOptions lidar;
   bool use_nav = true;
+  // Nav LiDAR in two passes, one scan behind: the first pass's poses of the
+  // neighbouring scans give each scan's velocity and acceleration, the
+  // second deskews with them and matches again. A one-pass odometry deskews
+  // with the previous interval's velocity, which under yaw acceleration (the
+  // turn reversals of a figure-eight) errs like a time offset of a few ms.
+  bool nav_two_pass = true;
   bool use_lidar = true;
   // Floor extraction: points within `floor_gate` of the floor predicted from
   // the prior LiDAR pose (nominal mounts + encoder reading), within
@@ -67,17 +73,29 @@ class CalibrationFrontEnd {
   // `points`: x y z in the velodyne frame, time after `stamp` [s].
   void addLidarSweep(double stamp, const std::vector<Eigen::Vector4f>& points);
 
+  // Processes what is still held back (the two-pass nav odometry's last
+  // scan). Call once after the last input; data() is complete after it.
+  void finish();
   const CalibrationData& data() const { return data_; }
   const FrontEndStats& stats() const { return stats_; }
 
  private:
   void note(const std::string& s);
   double gimbalReadingAt(double stamp) const;
+  // Second nav pass of the scan before the newest one (pending_[1] of three).
+  struct PendingScan {
+    odometry::LaserScan2D scan;
+    Eigen::Vector3d pose;  // first pass
+  };
+  void navSecondPass(const PendingScan* before, const PendingScan& scan, const PendingScan* after);
+  void addNavSample(const odometry::NavOdometryResult& r, const odometry::LaserScan2D& scan);
 
   SensorGeometry geometry_;
   CalibrationParameters prior_;
   FrontEndOptions options_;
-  odometry::NavLidarOdometry nav_;
+  odometry::NavLidarOdometry nav_, nav_second_;
+  std::vector<PendingScan> pending_;  // first-pass scans not yet through the second pass (<= 2)
+  bool second_connected_ = true;
   odometry::GimbalLidarOdometry lidar_;
   CalibrationData data_;
   FrontEndStats stats_;

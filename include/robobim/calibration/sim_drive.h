@@ -43,6 +43,13 @@ struct SimDriveResult {
   double distance = 0;               // [m] driven (truth)
   uint64_t collisions = 0;
   double wall_time = 0;              // [s] simulation + front-ends
+  // Ground truth of base_link (planar, world frame) at the simulator's true
+  // time, every simulator ground-truth sample: for front-end error analysis.
+  struct TruthPose {
+    double time;
+    double x, y, yaw;
+  };
+  std::vector<TruthPose> ground_truth;
 };
 
 // Errors of an estimate against the truth, in human units. The gimbal

@@ -67,6 +67,18 @@ struct NavOdometryResult {
   bool keyframe = false;
 };
 
+// What is known from outside of the motion during a scan (a first pass of
+// this odometry over the recording, or another sensor): the body twist at
+// the scan stamp and its rate, so that the deskew needs no constant-velocity
+// guess; optionally the increment since the previous processed scan, a
+// prediction good enough to skip the correlative search.
+struct ScanMotionHint {
+  Eigen::Vector3d velocity = Eigen::Vector3d::Zero();      // (vx, vy, w) at the stamp, sensor frame
+  Eigen::Vector3d acceleration = Eigen::Vector3d::Zero();  // its time derivative
+  bool has_increment = false;
+  Eigen::Vector3d increment = Eigen::Vector3d::Zero();     // (x, y, yaw) since the previous processed scan
+};
+
 class NavLidarOdometry {
  public:
   explicit NavLidarOdometry(const NavOdometryOptions& options = {});
@@ -77,12 +89,15 @@ class NavLidarOdometry {
   // A scan older than or as old as the previous one, or with too few
   // returns, gives ok = false and leaves the state as it was.
   NavOdometryResult process(const LaserScan2D& scan);
+  // The same with the motion during the scan given (one deskew, one match).
+  NavOdometryResult process(const LaserScan2D& scan, const ScanMotionHint& hint);
   void reset();
   const NavOdometryOptions& options() const;
   // The deskewed, downsampled points of the last processed scan (sensor frame).
   const std::vector<Eigen::Vector2d>& lastPoints() const;
 
  private:
+  NavOdometryResult processScan(const LaserScan2D& scan, const ScanMotionHint* hint);
   struct Impl;
   std::unique_ptr<Impl> impl_;
 };
@@ -91,6 +106,10 @@ class NavLidarOdometry {
 // deskew_velocity (vx, vy, w) moves each to the frame at the stamp.
 std::vector<Eigen::Vector2d> scanToPoints(const LaserScan2D& scan, double min_range, double max_range,
                                           const Eigen::Vector3d& deskew_velocity, bool deskew);
+// With a constant acceleration too: the sensor moves by Exp(v t + a t^2 / 2).
+std::vector<Eigen::Vector2d> scanToPoints(const LaserScan2D& scan, double min_range, double max_range,
+                                          const Eigen::Vector3d& deskew_velocity,
+                                          const Eigen::Vector3d& deskew_acceleration, bool deskew);
 
 // Planar SE(2) exponential of a body twist (vx, vy, w) * t.
 Eigen::Vector3d expSE2(const Eigen::Vector3d& twist);

@@ -19,6 +19,11 @@ struct RouteFollowerParams {
   double deceleration = 0.5;     // [m/s^2] for the stop at the goal
   double wheelbase = 0.6;        // [m]
   double max_steering = 0.5236;  // [rad] commands never ask for more
+  // The robot is projected onto the route no further than this ahead of
+  // its progress along it [m]; 0 = anywhere ahead. Routes that pass close
+  // to a later part of themselves (figure-eights, laps) need a window, or
+  // the projection jumps ahead to the later part and skips the rest.
+  double projection_window = 0;
 };
 
 struct RouteCommand {

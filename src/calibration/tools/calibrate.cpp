@@ -239,6 +239,7 @@ int main(int argc, char** argv) {
     } else {
       CalibrationFrontEnd fe(geometry, prior, fo);
       readBag(bag, topics, &fe, std::cerr);
+      fe.finish();
       data = fe.data();
       stats = fe.stats();
       source = bag;
