@@ -100,7 +100,12 @@ bool fitFloorPlane(const std::vector<Eigen::Vector3d>& points, const Eigen::Vect
 
 CalibrationFrontEnd::CalibrationFrontEnd(const SensorGeometry& geometry, const CalibrationParameters& prior,
                                          const FrontEndOptions& options)
-    : geometry_(geometry), prior_(prior), options_(options), nav_(options.nav), nav_second_(options.nav), lidar_(options.lidar) {}
+    : geometry_(geometry), prior_(prior), options_(options), nav_(options.nav), nav_second_(options.nav), lidar_(options.lidar),
+      lidar_second_([&] {
+        odometry::GimbalOdometryOptions o = options.lidar;
+        o.deskew = false;  // the front-end deskews for the second pass
+        return o;
+      }()) {}
 
 CalibrationFrontEnd::~CalibrationFrontEnd() = default;
 
@@ -167,6 +172,7 @@ void CalibrationFrontEnd::addNavScan(const odometry::LaserScan2D& scan) {
 }
 
 void CalibrationFrontEnd::finish() {
+  finishLidar();
   if (pending_.empty()) return;
   if (pending_.size() == 1) {
     if (data_.nav.empty() || !second_connected_) navSecondPass(nullptr, pending_[0], nullptr);
@@ -190,11 +196,9 @@ void CalibrationFrontEnd::navSecondPass(const PendingScan* before, const Pending
   if (before && after) {
     // The interval before is centred half a period before the stamp, the one
     // after (the scan itself) half a period after: interpolate to the stamp.
-    Eigen::Vector3d vb = twist(*before, scan);
-    const double dyaw = std::remainder(scan.pose.z() - before->pose.z(), 2 * M_PI);
-    const double c = std::cos(dyaw), s = std::sin(dyaw);
-    vb.head<2>() = Eigen::Vector2d(c * vb.x() + s * vb.y(), -s * vb.x() + c * vb.y());  // into this scan's frame
-    const Eigen::Vector3d vf = twist(scan, *after);
+    // Body twists: a constant twist is the same in every frame along its
+    // own motion, so the two compare without a change of frame.
+    const Eigen::Vector3d vb = twist(*before, scan), vf = twist(scan, *after);
     const double half = 0.5 * (after->scan.stamp - before->scan.stamp);
     hint.velocity = 0.5 * (vb + vf);
     hint.acceleration = (vf - vb) / half;
@@ -247,15 +251,23 @@ void CalibrationFrontEnd::addLidarSweep(double stamp, const std::vector<Eigen::V
     ++stats_.sweeps_rejected;
     note("velodyne_points " + fmt(stamp) + " s: " + r.message);
     lidar_connected_ = false;
+    if (options_.lidar_two_pass) {
+      finishLidar();
+      lidar_second_connected_ = false;
+    }
     return;
   }
-  OdometrySample s;
-  s.stamp = r.stamp;
-  s.pose = r.pose;
-  if (!data_.lidar.empty()) s.step_covariance = r.covariance;
-  s.connected = lidar_connected_;
-  lidar_connected_ = true;
-  data_.lidar.push_back(s);
+  if (!options_.lidar_two_pass) {
+    addLidarSample(r);
+  } else {
+    pending_sweeps_.push_back({stamp, points, r.pose});
+    if (pending_sweeps_.size() == 2 && data_.lidar.empty() && lidar_second_connected_) {
+      lidarSecondPass(nullptr, pending_sweeps_[0], &pending_sweeps_[1]);
+    } else if (pending_sweeps_.size() == 3) {
+      lidarSecondPass(&pending_sweeps_[0], pending_sweeps_[1], &pending_sweeps_[2]);
+      pending_sweeps_.erase(pending_sweeps_.begin());
+    }
+  }
 
   if (!options_.ground_planes || stamp < last_floor_stamp_ + options_.floor_stride) return;
   // Floor z = 0 in base_link, seen from the prior LiDAR pose: n = R^T e_z, d = e_z . t.
@@ -276,6 +288,76 @@ void CalibrationFrontEnd::addLidarSweep(double stamp, const std::vector<Eigen::V
     ++stats_.floors_rejected;
     note("floor at " + fmt(stamp) + " s: " + why);
   }
+}
+
+void CalibrationFrontEnd::finishLidar() {
+  if (pending_sweeps_.empty()) return;
+  if (pending_sweeps_.size() == 1) {
+    if (data_.lidar.empty() || !lidar_second_connected_) lidarSecondPass(nullptr, pending_sweeps_[0], nullptr);
+  } else {
+    lidarSecondPass(&pending_sweeps_[0], pending_sweeps_[1], nullptr);
+  }
+  pending_sweeps_.clear();
+}
+
+void CalibrationFrontEnd::lidarSecondPass(const PendingSweep* before, const PendingSweep& sweep,
+                                          const PendingSweep* after) {
+  using Vector6 = Eigen::Matrix<double, 6, 1>;
+  auto twist = [](const PendingSweep& a, const PendingSweep& b) {
+    return Vector6(odometry::logSE3(a.pose.inverse() * b.pose) / (b.stamp - a.stamp));
+  };
+  // Body twist at the stamp and its rate (see navSecondPass).
+  Vector6 v = Vector6::Zero(), acc = Vector6::Zero();
+  if (before && after) {
+    const Vector6 vb = twist(*before, sweep), vf = twist(sweep, *after);
+    v = 0.5 * (vb + vf);
+    acc = (vf - vb) / (0.5 * (after->stamp - before->stamp));
+  } else if (after) {
+    v = twist(sweep, *after);
+  } else if (before) {
+    v = twist(*before, sweep);
+  }
+  // Deskew to the stamp: one transform per 0.2 ms of sweep time (a VLP-32C
+  // firing group is 55 us; the motion within 0.2 ms is < 0.2 mm).
+  constexpr double kBin = 2e-4;
+  std::vector<Eigen::Vector4f> pts;
+  pts.reserve(sweep.points.size());
+  long bin = -1;
+  Eigen::Matrix3f R = Eigen::Matrix3f::Identity();
+  Eigen::Vector3f t = Eigen::Vector3f::Zero();
+  for (const auto& p : sweep.points) {
+    const long b = static_cast<long>(std::floor(static_cast<double>(p[3]) / kBin));
+    if (b != bin) {
+      bin = b;
+      const double tc = (static_cast<double>(b) + 0.5) * kBin;
+      const Eigen::Isometry3d T = odometry::expSE3(v * tc + acc * (0.5 * tc * tc));
+      R = T.linear().cast<float>();
+      t = T.translation().cast<float>();
+    }
+    const Eigen::Vector3f q = R * p.head<3>() + t;
+    pts.emplace_back(q.x(), q.y(), q.z(), p[3]);
+  }
+  if (!lidar_second_connected_) lidar_second_.reset();
+  const odometry::GimbalOdometryResult r = lidar_second_.process(sweep.stamp, pts);
+  if (!r.ok) {
+    ++stats_.sweeps_rejected;
+    note("velodyne_points " + fmt(sweep.stamp) + " s (second pass): " + r.message);
+    lidar_second_connected_ = false;
+    lidar_connected_ = false;
+    return;
+  }
+  lidar_second_connected_ = true;
+  addLidarSample(r);
+}
+
+void CalibrationFrontEnd::addLidarSample(const odometry::GimbalOdometryResult& r) {
+  OdometrySample s;
+  s.stamp = r.stamp;
+  s.pose = r.pose;
+  if (!data_.lidar.empty()) s.step_covariance = r.covariance;
+  s.connected = lidar_connected_;
+  lidar_connected_ = true;
+  data_.lidar.push_back(s);
 }
 
 }  // namespace calibration

@@ -28,6 +28,9 @@ struct FrontEndOptions {
   // with the previous interval's velocity, which under yaw acceleration (the
   // turn reversals of a figure-eight) errs like a time offset of a few ms.
   bool nav_two_pass = true;
+  // The same for the gimbal LiDAR (the second pass gets sweeps deskewed here
+  // with the neighbours' twist and its rate).
+  bool lidar_two_pass = true;
   bool use_lidar = true;
   // Floor extraction: points within `floor_gate` of the floor predicted from
   // the prior LiDAR pose (nominal mounts + encoder reading), within
@@ -89,6 +92,14 @@ class CalibrationFrontEnd {
   };
   void navSecondPass(const PendingScan* before, const PendingScan& scan, const PendingScan* after);
   void addNavSample(const odometry::NavOdometryResult& r, const odometry::LaserScan2D& scan);
+  struct PendingSweep {
+    double stamp;
+    std::vector<Eigen::Vector4f> points;
+    Eigen::Isometry3d pose;  // first pass
+  };
+  void lidarSecondPass(const PendingSweep* before, const PendingSweep& sweep, const PendingSweep* after);
+  void addLidarSample(const odometry::GimbalOdometryResult& r);
+  void finishLidar();
 
   SensorGeometry geometry_;
   CalibrationParameters prior_;
@@ -96,7 +107,9 @@ class CalibrationFrontEnd {
   odometry::NavLidarOdometry nav_, nav_second_;
   std::vector<PendingScan> pending_;  // first-pass scans not yet through the second pass (<= 2)
   bool second_connected_ = true;
-  odometry::GimbalLidarOdometry lidar_;
+  odometry::GimbalLidarOdometry lidar_, lidar_second_;
+  std::vector<PendingSweep> pending_sweeps_;
+  bool lidar_second_connected_ = true;
   CalibrationData data_;
   FrontEndStats stats_;
   bool nav_connected_ = true, lidar_connected_ = true;
