@@ -84,4 +84,13 @@
         /move_base_simple/goal or the ~plan_path service (robobim/PlanPath).</description>
     </class>
   </library>
+  <library path="lib/librobobim_calibration_nodelets">
+    <class name="robobim/CalibrationDrive" type="robobim::CalibrationDriveNodelet"
+           base_class_type="nodelet::Nodelet">
+      <description>Calibration manoeuvre on /cmd_vel, closed loop on /wheel_odom: figure-eights
+        both ways with varying speed, gimbal holds at several angles on /gimbal/command; stops,
+        publishes calibration_drive/done and ends the process when done
+        (launch/calibration_drive.launch, docs/calibration.md).</description>
+    </class>
+  </library>
 </class_libraries>

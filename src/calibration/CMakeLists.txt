@@ -28,9 +28,19 @@ install(TARGETS robobim_calibration
 add_library(robobim_calibration_pipeline
   frontend.cpp
   sim_drive.cpp
+  manoeuvre.cpp
 )
 target_link_libraries(robobim_calibration_pipeline PUBLIC robobim_calibration robobim_odometry robobim_sim)
 install(TARGETS robobim_calibration_pipeline
+  ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
+  LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION})
+
+# robobim/CalibrationDrive: the calibration manoeuvre on /cmd_vel, closed
+# loop on /wheel_odom (launch/calibration_drive.launch).
+add_library(robobim_calibration_nodelets calibration_drive_nodelet.cpp)
+target_link_libraries(robobim_calibration_nodelets robobim_calibration_pipeline ${catkin_LIBRARIES})
+add_dependencies(robobim_calibration_nodelets ${catkin_EXPORTED_TARGETS} ${PROJECT_NAME}_generate_messages_cpp)
+install(TARGETS robobim_calibration_nodelets
   ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION})
 
@@ -50,8 +60,14 @@ if(CATKIN_ENABLE_TESTING)
                     LIBS robobim_calibration)
   robobim_add_gtest(test_calibration_io ${_t}/test_calibration_io.cpp
                     LIBS robobim_calibration ${urdfdom_LIBRARIES})
+  robobim_add_gtest(test_calibration_manoeuvre ${_t}/test_calibration_manoeuvre.cpp
+                    LIBS robobim_calibration_pipeline)
   robobim_add_gtest(test_calibration_sim ${_t}/test_calibration_sim.cpp
                     LIBS robobim_calibration_pipeline TIMEOUT 900)
+  # A short simulated drive -> bag -> robobim calibrate --bag -> checks and
+  # the description.launch round trip (test/integration/test_calibration_drive.py).
+  robobim_add_rostest(test/integration/calibration_drive.test
+                      DEPENDENCIES robobim_calibration_nodelets robobim_calibrate robobim_sim_nodelets TIMEOUT 900)
   foreach(t test_calibration_wheel test_calibration_residuals)
     if(TARGET ${t})
       target_include_directories(${t} PRIVATE ${PROJECT_SOURCE_DIR}/src/calibration)

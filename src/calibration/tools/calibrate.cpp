@@ -22,6 +22,7 @@
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <map>
 #include <iostream>
 #include <sstream>
 #include <stdexcept>
@@ -38,11 +39,15 @@ void usage(std::ostream& os) {
         "Input (one of):\n"
         "  --bag FILE           rosbag with /wheel_odom, /nav_scan, /velodyne_points,\n"
         "                       /gimbal/joint_states (topics: --wheel-topic, --scan-topic,\n"
-        "                       --cloud-topic, --gimbal-topic)\n"
+        "                       --cloud-topic, --gimbal-topic; --gimbal-joint NAME, default the\n"
+        "                       URDF's). Stamps: header stamps, not bag time. Clouds need\n"
+        "                       float32 x y z and a per-point 'time' field\n"
         "  --sim                drive the simulator core through a calibration manoeuvre\n"
         "                       (figure-eights, gimbal holds at 0 / -20 / +20 deg)\n"
         "    --world FILE       default config/worlds/calibration_bay.yaml\n"
-        "    --true-mounts FILE the simulator's true mounts (default: nominal URDF)\n"
+        "    --true-mounts FILE the simulator's true mounts (default: nominal URDF); with\n"
+        "                       --bag (a bag of calibration_drive.launch sim:=true) the\n"
+        "                       errors against it are printed as with --sim\n"
         "    --duration S       seconds of driving (default 90)\n"
         "    --seed N           simulator noise seed (default 1)\n"
         "    --no-velodyne      wheels and nav LiDAR only\n"
@@ -66,27 +71,126 @@ std::string packageDir() {
 #endif
 }
 
+std::string fixed(double v, int prec) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.*f", prec, v);
+  return buf;
+}
+
 struct BagTopics {
   std::string wheel = "/wheel_odom", scan = "/nav_scan", cloud = "/velodyne_points",
               gimbal = "/gimbal/joint_states";
+  std::string gimbal_joint;  // "" = the URDF's gimbal joint
 };
 
-// Feeds the front-ends from a bag, in bag order (each stream in its own
-// stamp order). Messages that cannot be used are counted, not fatal.
-void readBag(const std::string& path, const BagTopics& topics, CalibrationFrontEnd* fe, std::ostream& log) {
+// What the bag reader did with each stream (skipped messages are counted
+// with the first reason, never fatal on their own).
+struct BagCounts {
+  int wheel = 0, scan = 0, cloud = 0, gimbal = 0;
+  int skipped_wheel = 0, skipped_scan = 0, skipped_cloud = 0, skipped_gimbal = 0;
+};
+
+const sensor_msgs::PointField* findField(const sensor_msgs::PointCloud2& c, const std::string& name) {
+  for (const auto& f : c.fields)
+    if (f.name == name) return &f;
+  return nullptr;
+}
+
+// x y z (float32) and time (float32 or float64, seconds after header.stamp)
+// of a cloud; false with the reason when a field is missing or of another type.
+bool cloudPoints(const sensor_msgs::PointCloud2& c, std::vector<Eigen::Vector4f>* pts, std::string* why) {
+  using sensor_msgs::PointField;
+  for (const char* n : {"x", "y", "z"}) {
+    const PointField* f = findField(c, n);
+    if (!f) {
+      *why = std::string("no '") + n + "' field";
+      return false;
+    }
+    if (f->datatype != PointField::FLOAT32) {
+      *why = std::string("field '") + n + "' is not float32";
+      return false;
+    }
+  }
+  const PointField* t = findField(c, "time");
+  if (!t) {
+    *why = "no 'time' field (per-point time after header.stamp, as velodyne_pointcloud's PointXYZIRT)";
+    return false;
+  }
+  if (t->datatype != PointField::FLOAT32 && t->datatype != PointField::FLOAT64) {
+    *why = "field 'time' is neither float32 nor float64";
+    return false;
+  }
+  const size_t n = static_cast<size_t>(c.width) * c.height;
+  if (c.point_step == 0 || c.data.size() < (n ? (n - 1) * c.point_step : 0) ||
+      (c.height > 0 && c.data.size() < static_cast<size_t>(c.row_step) * c.height)) {
+    *why = "data shorter than width x height x point_step";
+    return false;
+  }
+  pts->clear();
+  pts->reserve(n);
+  sensor_msgs::PointCloud2ConstIterator<float> x(c, "x"), y(c, "y"), z(c, "z");
+  if (t->datatype == PointField::FLOAT32) {
+    sensor_msgs::PointCloud2ConstIterator<float> tt(c, "time");
+    for (; x != x.end(); ++x, ++y, ++z, ++tt) pts->emplace_back(*x, *y, *z, *tt);
+  } else {
+    sensor_msgs::PointCloud2ConstIterator<double> tt(c, "time");
+    for (; x != x.end(); ++x, ++y, ++z, ++tt) pts->emplace_back(*x, *y, *z, static_cast<float>(*tt));
+  }
+  return true;
+}
+
+// Feeds the front-ends from a bag. Stamps are the messages' header stamps
+// (the sensors' time, what the time offsets are relative to), never the bag
+// (arrival) time; the bag's order is arrival order, each stream in its own
+// stamp order. Messages that cannot be used are skipped and counted, with a
+// warning naming the first reason; a missing stream is reported by main().
+BagCounts readBag(const std::string& path, const BagTopics& topics, CalibrationFrontEnd* fe,
+                  const std::string& nav_frame, const std::string& lidar_frame, std::ostream& log) {
   rosbag::Bag bag;
   bag.open(path, rosbag::bagmode::Read);  // throws rosbag::BagException naming the problem
+  {
+    // Which topics the bag has (for the error when one is missing).
+    rosbag::View all(bag);
+    std::map<std::string, std::string> types;
+    for (const rosbag::ConnectionInfo* ci : all.getConnections()) types[ci->topic] = ci->datatype;
+    log << "bag " << path << ": " << fixed(all.getEndTime().toSec() - all.getBeginTime().toSec(), 1)
+        << " s, topics:";
+    for (const auto& kv : types) log << " " << kv.first << " [" << kv.second << "]";
+    log << "\n";
+  }
   rosbag::View view(bag, rosbag::TopicQuery({topics.wheel, topics.scan, topics.cloud, topics.gimbal}));
-  int n_wheel = 0, n_scan = 0, n_cloud = 0, n_gimbal = 0, bad_cloud = 0;
+  BagCounts n;
+  auto warn = [&](int* count, const std::string& topic, const std::string& why) {
+    if ((*count)++ == 0) log << "warning: " << topic << ": " << why << "; such messages are skipped\n";
+  };
+  std::vector<Eigen::Vector4f> pts;
+  int gimbal_index = -1;
+  bool warned_nav_frame = false, warned_lidar_frame = false;
   for (const rosbag::MessageInstance& m : view) {
-    if (m.getTopic() == topics.wheel) {
-      if (auto o = m.instantiate<nav_msgs::Odometry>()) {
+    const std::string& topic = m.getTopic();
+    if (topic == topics.wheel) {
+      auto o = m.instantiate<nav_msgs::Odometry>();
+      if (!o) {
+        warn(&n.skipped_wheel, topic, "not nav_msgs/Odometry (" + m.getDataType() + ")");
+      } else if (o->header.stamp.isZero()) {
+        warn(&n.skipped_wheel, topic, "header.stamp is zero");
+      } else {
         fe->addWheel(o->header.stamp.toSec(), o->pose.pose.position.x, o->pose.pose.position.y,
                      tf2::getYaw(o->pose.pose.orientation));
-        ++n_wheel;
+        ++n.wheel;
       }
-    } else if (m.getTopic() == topics.scan) {
-      if (auto s = m.instantiate<sensor_msgs::LaserScan>()) {
+    } else if (topic == topics.scan) {
+      auto s = m.instantiate<sensor_msgs::LaserScan>();
+      if (!s) {
+        warn(&n.skipped_scan, topic, "not sensor_msgs/LaserScan (" + m.getDataType() + ")");
+      } else if (s->header.stamp.isZero()) {
+        warn(&n.skipped_scan, topic, "header.stamp is zero");
+      } else {
+        if (!warned_nav_frame && !nav_frame.empty() && s->header.frame_id != nav_frame) {
+          warned_nav_frame = true;
+          log << "warning: " << topic << " is in frame '" << s->header.frame_id << "', the URDF's nav LiDAR is '"
+              << nav_frame << "' (calibrating it as " << nav_frame << ")\n";
+        }
         odometry::LaserScan2D l;
         l.stamp = s->header.stamp.toSec();
         l.angle_min = s->angle_min;
@@ -96,38 +200,62 @@ void readBag(const std::string& path, const BagTopics& topics, CalibrationFrontE
         l.range_max = s->range_max;
         l.ranges = s->ranges;
         fe->addNavScan(l);
-        ++n_scan;
+        ++n.scan;
       }
-    } else if (m.getTopic() == topics.cloud) {
-      if (auto c = m.instantiate<sensor_msgs::PointCloud2>()) {
-        bool has_time = false;
-        for (const auto& f : c->fields) has_time |= f.name == "time";
-        if (!has_time) {
-          if (bad_cloud++ == 0) log << "warning: " << topics.cloud << " has no 'time' field; sweeps skipped\n";
-          continue;
+    } else if (topic == topics.cloud) {
+      auto c = m.instantiate<sensor_msgs::PointCloud2>();
+      std::string why;
+      if (!c) {
+        warn(&n.skipped_cloud, topic, "not sensor_msgs/PointCloud2 (" + m.getDataType() + ")");
+      } else if (c->header.stamp.isZero()) {
+        warn(&n.skipped_cloud, topic, "header.stamp is zero");
+      } else if (!cloudPoints(*c, &pts, &why)) {
+        warn(&n.skipped_cloud, topic, why);
+      } else {
+        if (!warned_lidar_frame && !lidar_frame.empty() && c->header.frame_id != lidar_frame) {
+          warned_lidar_frame = true;
+          log << "warning: " << topic << " is in frame '" << c->header.frame_id << "', the URDF's gimbal LiDAR is '"
+              << lidar_frame << "' (calibrating it as " << lidar_frame << ")\n";
         }
-        std::vector<Eigen::Vector4f> pts;
-        pts.reserve(static_cast<size_t>(c->width) * c->height);
-        sensor_msgs::PointCloud2ConstIterator<float> x(*c, "x"), y(*c, "y"), z(*c, "z"), t(*c, "time");
-        for (; x != x.end(); ++x, ++y, ++z, ++t) pts.emplace_back(*x, *y, *z, *t);
         fe->addLidarSweep(c->header.stamp.toSec(), pts);
-        ++n_cloud;
+        ++n.cloud;
       }
-    } else if (m.getTopic() == topics.gimbal) {
-      if (auto j = m.instantiate<sensor_msgs::JointState>()) {
-        if (!j->position.empty()) fe->addGimbal(j->header.stamp.toSec(), j->position[0]);
-        ++n_gimbal;
+    } else if (topic == topics.gimbal) {
+      auto j = m.instantiate<sensor_msgs::JointState>();
+      if (!j) {
+        warn(&n.skipped_gimbal, topic, "not sensor_msgs/JointState (" + m.getDataType() + ")");
+        continue;
+      }
+      if (j->header.stamp.isZero()) {
+        warn(&n.skipped_gimbal, topic, "header.stamp is zero");
+        continue;
+      }
+      // The gimbal joint by name (a joint state may carry several joints);
+      // an unnamed single position is taken as the gimbal's.
+      int k = -1;
+      if (gimbal_index >= 0 && gimbal_index < static_cast<int>(j->name.size()) &&
+          j->name[gimbal_index] == topics.gimbal_joint)
+        k = gimbal_index;
+      for (size_t i = 0; k < 0 && i < j->name.size(); ++i)
+        if (j->name[i] == topics.gimbal_joint) k = gimbal_index = static_cast<int>(i);
+      if (k < 0 && j->name.empty() && j->position.size() == 1) k = 0;
+      if (k < 0) {
+        warn(&n.skipped_gimbal, topic, "no joint named '" + topics.gimbal_joint + "'");
+      } else if (k >= static_cast<int>(j->position.size()) || !std::isfinite(j->position[k])) {
+        warn(&n.skipped_gimbal, topic, "no finite position for '" + topics.gimbal_joint + "'");
+      } else {
+        fe->addGimbal(j->header.stamp.toSec(), j->position[k]);
+        ++n.gimbal;
       }
     }
   }
-  log << "bag " << path << ": " << n_wheel << " wheel odometry, " << n_scan << " scans, " << n_cloud
-      << " sweeps, " << n_gimbal << " gimbal joint states\n";
-}
-
-std::string fixed(double v, int prec) {
-  char buf[64];
-  std::snprintf(buf, sizeof buf, "%.*f", prec, v);
-  return buf;
+  log << "read " << n.wheel << " wheel odometry, " << n.scan << " scans, " << n.cloud << " sweeps, " << n.gimbal
+      << " gimbal joint states";
+  if (n.skipped_wheel + n.skipped_scan + n.skipped_cloud + n.skipped_gimbal > 0)
+    log << " (skipped: " << n.skipped_wheel << " wheel, " << n.skipped_scan << " scans, " << n.skipped_cloud
+        << " sweeps, " << n.skipped_gimbal << " joint states)";
+  log << "\n";
+  return n;
 }
 
 void printResult(const CalibrationResult& r, const CalibrationParameters& prior, std::ostream& os) {
@@ -187,6 +315,7 @@ int main(int argc, char** argv) {
       else if (a == "--scan-topic") topics.scan = next();
       else if (a == "--cloud-topic") topics.cloud = next();
       else if (a == "--gimbal-topic") topics.gimbal = next();
+      else if (a == "--gimbal-joint") topics.gimbal_joint = next();
       else if (a == "-h" || a == "--help") {
         usage(std::cout);
         return 0;
@@ -237,8 +366,22 @@ int main(int argc, char** argv) {
       std::cerr << "drove " << fixed(drive.distance, 1) << " m (" << drive.collisions << " collisions) in "
                 << fixed(drive.wall_time, 1) << " s wall time\n";
     } else {
+      if (topics.gimbal_joint.empty()) topics.gimbal_joint = model.gimbal().joint;
       CalibrationFrontEnd fe(geometry, prior, fo);
-      readBag(bag, topics, &fe, std::cerr);
+      const BagCounts n = readBag(bag, topics, &fe, "nav_laser", "velodyne", std::cerr);
+      if (n.wheel == 0)
+        throw std::runtime_error("no usable wheel odometry on " + topics.wheel +
+                                 " (the time and motion reference; --wheel-topic to pick another topic)");
+      if (n.scan == 0 && n.cloud == 0)
+        throw std::runtime_error("no usable scans on " + topics.scan + " and no usable sweeps on " + topics.cloud +
+                                 ": nothing to calibrate (--scan-topic, --cloud-topic)");
+      if (n.scan == 0)
+        std::cerr << "warning: no usable scans on " << topics.scan << ": the nav LiDAR is not calibrated\n";
+      if (n.cloud == 0 && velodyne)
+        std::cerr << "warning: no usable sweeps on " << topics.cloud << ": the gimbal is not calibrated\n";
+      else if (n.cloud > 0 && n.gimbal == 0)
+        std::cerr << "warning: no gimbal joint states on " << topics.gimbal << " (joint '" << topics.gimbal_joint
+                  << "'): the encoder reading is taken as 0\n";
       data = fe.data();
       stats = fe.stats();
       source = bag;
@@ -278,8 +421,19 @@ int main(int argc, char** argv) {
     std::ofstream(urdf_path) << calibratedUrdf(xml.str(), r.params);
     std::cout << "wrote " << yaml_path << "\nwrote " << urdf_path << "\n";
 
-    if (sim) {
-      const TruthErrors e = compareWithTruth(r, drive.truth, prior, geometry, {0.0, -0.35, 0.35});
+    CalibrationParameters truth = drive.truth;
+    if (!sim && !true_mounts.empty()) {
+      // A bag from the simulator (calibration_drive.launch): the same
+      // comparison as --sim, with the true mounts file's offsets relative to
+      // wheel odometry, the calibration's time reference.
+      double wheel_offset = 0;
+      truth = readCalibrationParameters(true_mounts, prior, &wheel_offset);
+      truth.time_offset_nav_scan -= wheel_offset;
+      truth.time_offset_lidar -= wheel_offset;
+      truth.time_offset_gimbal -= wheel_offset;
+    }
+    if (sim || !true_mounts.empty()) {
+      const TruthErrors e = compareWithTruth(r, truth, prior, geometry, {0.0, -0.35, 0.35});
       std::cout << "{\"nav_xy_err_mm\": " << fixed(e.nav_xy_mm, 2) << ", \"nav_yaw_err_deg\": "
                 << fixed(e.nav_yaw_deg, 4) << ", \"gimbal_xyz_err_mm\": " << fixed(e.gimbal_xyz_mm, 2)
                 << ", \"gimbal_yaw_err_deg\": " << fixed(e.gimbal_yaw_deg, 4)
@@ -288,7 +442,7 @@ int main(int argc, char** argv) {
                 << ", \"gimbal_zero_err_deg\": " << fixed(e.gimbal_zero_deg, 4)
                 << ", \"time_offset_err_ms\": " << fixed(e.time_offset_ms, 2)
                 << ", \"wheel_err_pct\": " << fixed(e.wheel_pct, 3) << ", \"runtime_s\": " << fixed(r.runtime, 2)
-                << ", \"sim_wall_s\": " << fixed(drive.wall_time, 1) << "}" << std::endl;
+                << ", \"sim_wall_s\": " << fixed(sim ? drive.wall_time : 0.0, 1) << "}" << std::endl;
     }
   } catch (const std::exception& e) {
     std::cerr << "robobim calibrate: " << e.what() << "\n";
