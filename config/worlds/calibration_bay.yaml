@@ -19,4 +19,4 @@ obstacles:
   - {cylinder: {center: [7.0, 1.3], radius: 0.25, height: 3.0}}
   - {cylinder: {center: [11.0, 9.0], radius: 0.3, height: 3.0}}
   - {cylinder: {center: [3.0, 9.0], radius: 0.2, height: 3.0}}
-start: {x: 7.0, y: 5.0, yaw: 1.5707963}
+start: {x: 7.0, y: 5.0, yaw: 90}           # degrees (docs/sim.md): heading +y
