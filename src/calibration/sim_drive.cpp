@@ -2,6 +2,7 @@
 
 #include "robobim/calibration/geometry.h"
 #include "robobim/calibration/hand_eye.h"
+#include "robobim/calibration/manoeuvre.h"
 #include "robobim/sim/route_follower.h"
 #include "robobim/sim/simulator.h"
 
@@ -12,31 +13,6 @@
 namespace robobim {
 namespace calibration {
 
-namespace {
-
-// Right loop clockwise about (cx + r, cy), then left loop counter-clockwise
-// about (cx - r, cy), both starting at (cx, cy) heading +y; `laps` times.
-std::vector<Eigen::Vector2d> figureEight(double cx, double cy, double r, int laps) {
-  std::vector<Eigen::Vector2d> w;
-  const int n = static_cast<int>(std::ceil(2 * M_PI * r / 0.2));
-  for (int lap = 0; lap < laps; ++lap) {
-    for (int i = 1; i <= n; ++i) {
-      const double th = M_PI - 2 * M_PI * i / n;
-      w.emplace_back(cx + r + r * std::cos(th), cy + r * std::sin(th));
-    }
-    for (int i = 1; i <= n; ++i) {
-      const double th = 2 * M_PI * i / n;
-      w.emplace_back(cx - r + r * std::cos(th), cy + r * std::sin(th));
-    }
-  }
-  // The route must not end on the loops (the follower is done as soon as it
-  // comes within its goal tolerance of the last waypoint): a short exit leg
-  // straight on from the crossing, 0.5 m clear of both circles.
-  for (double dy : {0.5, 1.0, 1.5}) w.emplace_back(cx, cy + dy);
-  return w;
-}
-
-}  // namespace
 
 TruthErrors compareWithTruth(const CalibrationResult& r, const CalibrationParameters& truth,
                              const CalibrationParameters& nominal, const SensorGeometry& g,
@@ -144,11 +120,18 @@ SimDriveResult runSimulatedCalibrationDrive(const SimDriveConfig& cfg, const Fro
   };
   sim.setOutputs(o);
 
-  const double lap = 8 * M_PI * cfg.radius;
-  const int laps = static_cast<int>(std::ceil(cfg.duration * cfg.speed * (1 + cfg.speed_variation) / lap)) + 1;
-  sim::RouteFollowerParams rp;
-  rp.speed = cfg.speed;
-  sim::RouteFollower follower(figureEight(cfg.cx, cfg.cy, cfg.radius, laps), rp);
+  // The figure-eight of robobim/CalibrationDrive (manoeuvre.h), laid out at
+  // the start pose (calibration_bay: (cx, cy) heading +y) and followed one
+  // loop at a time: a follower on the whole multi-lap figure projected the
+  // robot onto the exit leg at the crossing and ended the drive there.
+  ManoeuvreConfig mc;
+  mc.duration = cfg.duration;
+  mc.radius = cfg.radius;
+  mc.speed = cfg.speed;
+  mc.speed_variation = cfg.speed_variation;
+  mc.gimbal_angles = cfg.gimbal_angles;
+  mc.hold_time = cfg.hold_time;
+  CalibrationManoeuvre manoeuvre(mc);
 
   const double t0 = sim.time();
   size_t hold = 0;
@@ -165,10 +148,9 @@ SimDriveResult runSimulatedCalibrationDrive(const SimDriveConfig& cfg, const Fro
     }
     double v = 0, w = 0;
     if (have_truth) {
-      const sim::RouteCommand cmd = follower.update(truth_pose);
-      const double scale = 1.0 + cfg.speed_variation * std::sin(2 * M_PI * t / 7.0);
-      v = cmd.v * scale;
-      w = cmd.omega * scale;
+      const ManoeuvreCommand cmd = manoeuvre.update(t, truth_pose);
+      v = cmd.v;
+      w = cmd.omega;
     }
     sim.commandVelocity(v, w);
     sim.runUntil(sim.time() + 0.02);
