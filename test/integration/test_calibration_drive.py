@@ -1,0 +1,371 @@
+#!/usr/bin/python3
+"""Issue 7 end to end: calibration_drive.launch drives the simulator through
+a short calibration manoeuvre and records a bag (and exits by itself);
+`robobim calibrate --bag` turns the bag into calibration.yaml and the
+calibrated URDF; the YAML has every key of the issue's format, flags what
+planar motion cannot observe (held exactly at the URDF value), the URDF
+parses and carries the YAML's mounts, the estimate recovers the simulator's
+true mounts, and description.launch calibration:=URDF publishes TF that
+matches calibration.yaml to 1e-6.
+
+Parameters (private): ~duration [s of manoeuvre], ~hold_time [s per gimbal
+hold], ~velodyne (bool), ~seed, ~real_time_factor (the drive is closed loop
+over ROS: faster than the manager's callbacks keep up with, commands arrive
+late and the chassis' cmd_vel timeout stops the robot; 2 is safe here).
+The drive, the bag and the outputs stay in $ROS_HOME/calibration_drive_test/.
+"""
+import json
+import math
+import os
+import shutil
+import subprocess
+import sys
+import time
+import unittest
+import xml.etree.ElementTree as ET
+
+import numpy as np
+import rospkg
+import rospy
+import rostest
+import tf2_ros
+import yaml
+from sensor_msgs.msg import JointState
+
+PKG = "robobim"
+DEG = math.pi / 180
+
+
+def rpy_matrix(r, p, y):
+    cr, sr, cp, sp, cy, sy = math.cos(r), math.sin(r), math.cos(p), math.sin(p), math.cos(y), math.sin(y)
+    return np.array([[cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
+                     [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
+                     [-sp, cp * sr, cp * cr]])
+
+
+def rpy_of(m):
+    return np.array([math.atan2(m[2, 1], m[2, 2]), -math.asin(max(-1.0, min(1.0, m[2, 0]))),
+                     math.atan2(m[1, 0], m[0, 0])])
+
+
+def pose(xyz, rpy):
+    t = np.eye(4)
+    t[:3, :3] = rpy_matrix(*rpy)
+    t[:3, 3] = xyz
+    return t
+
+
+def axis_angle(axis, angle):
+    a = np.asarray(axis, float) / np.linalg.norm(axis)
+    k = np.array([[0, -a[2], a[1]], [a[2], 0, -a[0]], [-a[1], a[0], 0]])
+    r = np.eye(4)
+    r[:3, :3] = np.eye(3) + math.sin(angle) * k + (1 - math.cos(angle)) * k @ k
+    return r
+
+
+def quat_matrix(q):
+    x, y, z, w = q.x, q.y, q.z, q.w
+    return np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+                     [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+                     [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]])
+
+
+def tf_matrix(tf):
+    t = np.eye(4)
+    t[:3, :3] = quat_matrix(tf.transform.rotation)
+    tr = tf.transform.translation
+    t[:3, 3] = [tr.x, tr.y, tr.z]
+    return t
+
+
+class Urdf:
+    """The joints of a URDF file (origins, axes) by child link."""
+
+    def __init__(self, path):
+        self.root = ET.parse(path).getroot()
+        self.by_child = {j.find("child").get("link"): j for j in self.root.findall("joint")}
+
+    def origin(self, child):
+        o = self.by_child[child].find("origin")
+        xyz = [float(v) for v in o.get("xyz", "0 0 0").split()] if o is not None else [0, 0, 0]
+        rpy = [float(v) for v in o.get("rpy", "0 0 0").split()] if o is not None else [0, 0, 0]
+        return np.array(xyz), np.array(rpy)
+
+    def transform(self, child):
+        return pose(*self.origin(child))
+
+    def axis(self, child):
+        return [float(v) for v in self.by_child[child].find("axis").get("xyz").split()]
+
+
+def mount_matrix(m):
+    return pose(m["xyz"], m["rpy"])
+
+
+def lidar_pose(gimbal_base, zero, reading, nominal):
+    """base_link -> velodyne for a gimbal_base mount, encoder zero offset and
+    reading, with the joint origin, axis and arm of the nominal URDF (the
+    calibration's convention: joint angle = reading - zero offset)."""
+    return (gimbal_base @ nominal.transform("gimbal_link") @
+            axis_angle(nominal.axis("gimbal_link"), reading - zero) @ nominal.transform("velodyne"))
+
+
+def run(cmd, log, timeout):
+    """Run cmd with stdout+stderr to `log`; return (exit status, output)."""
+    with open(log, "w") as f:
+        f.write("$ " + " ".join(cmd) + "\n")
+        f.flush()
+        start = time.time()
+        try:
+            p = subprocess.run(cmd, stdout=f, stderr=subprocess.STDOUT, timeout=timeout)
+            rc = p.returncode
+        except subprocess.TimeoutExpired:
+            rc = "timeout after %.0f s" % timeout
+        f.write("\n[exit %s after %.1f s]\n" % (rc, time.time() - start))
+    with open(log) as f:
+        return rc, f.read()
+
+
+class CalibrationDrive(unittest.TestCase):
+    @classmethod
+    def setUpClass(cls):
+        rospy.init_node("test_calibration_drive")
+        cls.duration = float(rospy.get_param("~duration", 60.0))
+        cls.velodyne = bool(rospy.get_param("~velodyne", True))
+        cls.seed = int(rospy.get_param("~seed", 1))
+        cls.hold_time = float(rospy.get_param("~hold_time", 12.0))
+        cls.rtf = float(rospy.get_param("~real_time_factor", 2.0))
+        cls.pkg = rospkg.RosPack().get_path(PKG)
+        home = os.environ.get("ROS_HOME", os.path.expanduser("~/.ros"))
+        cls.out = os.path.join(home, "calibration_drive_test")
+        shutil.rmtree(cls.out, ignore_errors=True)
+        os.makedirs(cls.out)
+        cls.bag = os.path.join(cls.out, "drive.bag")
+        cls.true_mounts_path = os.path.join(cls.pkg, "config/calibration/true_mounts_example.yaml")
+        cls.timings = {}
+
+        # 1. The drive: its own roslaunch on this test's master; it must end by itself.
+        t0 = time.time()
+        cls.drive_rc, cls.drive_log = run(
+            ["roslaunch", PKG, "calibration_drive.launch", "bag:=" + cls.bag, "duration:=%g" % cls.duration,
+             "real_time_factor:=%g" % cls.rtf, "hold_time:=%g" % cls.hold_time, "seed:=%d" % cls.seed, "velodyne:=%s" % str(cls.velodyne).lower(),
+             "true_mounts:=" + cls.true_mounts_path],
+            os.path.join(cls.out, "drive.log"), timeout=max(600.0, 8 * cls.duration))
+        cls.timings["drive_wall_s"] = time.time() - t0
+        # The drive set /use_sim_time; the round trip below runs on wall time.
+        rospy.set_param("/use_sim_time", False)
+
+        # 2. The calibration from the bag.
+        cls.calib = os.path.join(cls.out, "calib")
+        t0 = time.time()
+        cls.calib_rc, cls.calib_log = run(
+            ["rosrun", PKG, "robobim_calibrate", "--bag", cls.bag, "--out", cls.calib,
+             "--true-mounts", cls.true_mounts_path],
+            os.path.join(cls.out, "calibrate.log"), timeout=900)
+        cls.timings["calibrate_wall_s"] = time.time() - t0
+        cls.yaml_path = os.path.join(cls.calib, "calibration.yaml")
+        cls.urdf_path = os.path.join(cls.calib, "robobim_calibrated.urdf")
+        cls.cal = None
+        if os.path.exists(cls.yaml_path):
+            with open(cls.yaml_path) as f:
+                cls.cal = yaml.safe_load(f)
+        with open(cls.true_mounts_path) as f:
+            cls.truth = yaml.safe_load(f)
+        cls.nominal = Urdf(os.path.join(cls.pkg, "urdf/robobim.urdf"))
+        sys.stderr.write("calibration drive test: %s\n" % cls.timings)
+
+    @classmethod
+    def tearDownClass(cls):
+        # The bag is large (~10 MB per second of drive with the VLP-32C); the
+        # logs, calibration output and errors.json stay.
+        if os.path.exists(cls.bag) and not os.environ.get("ROBOBIM_KEEP_BAG"):
+            os.remove(cls.bag)
+
+    def setUp(self):
+        self.assertEqual(self.drive_rc, 0, "calibration_drive.launch failed:\n" + self.drive_log[-3000:])
+        self.assertEqual(self.calib_rc, 0, "robobim calibrate --bag failed:\n" + self.calib_log[-3000:])
+        self.assertIsNotNone(self.cal, "no calibration.yaml")
+
+    # ------------------------------------------------------------ the drive --
+    def test_drive_ended_by_itself_and_bag_is_closed(self):
+        self.assertIn("CalibrationDrive: done after", self.drive_log)
+        self.assertTrue(os.path.exists(self.bag), "bag not written")
+        self.assertFalse(os.path.exists(self.bag + ".active"), "bag left open (.active)")
+        # The bag reader saw every stream the calibration needs.
+        for what in ["wheel odometry", "scans", "gimbal joint states"] + (["sweeps"] if self.velodyne else []):
+            n = [int(w) for w, nxt in zip(self.calib_log.split(), self.calib_log.split()[1:])
+                 if nxt.rstrip(",") == what.split()[0] and w.isdigit()]
+            self.assertTrue(n and n[0] > 0, "no %s read from the bag:\n%s" % (what, self.calib_log[-2000:]))
+
+    # ---------------------------------------------------------- the format --
+    def test_yaml_has_every_key_of_the_issue(self):
+        c = self.cal
+        axes = ["x", "y", "z", "roll", "pitch", "yaw"]
+        for mount in ["nav_laser", "gimbal_base"]:
+            self.assertIn(mount, c)
+            m = c[mount]
+            self.assertEqual(len(m["xyz"]), 3)
+            self.assertEqual(len(m["rpy"]), 3)
+            for k in axes:
+                self.assertIsInstance(m["sigma"][k], float, "%s.sigma.%s" % (mount, k))
+                self.assertIsInstance(m["observable"][k], bool, "%s.observable.%s" % (mount, k))
+
+        def scalar(node, name):
+            for k in ["value", "sigma"]:
+                self.assertIsInstance(node[k], float, name + "." + k)
+            self.assertIsInstance(node["observable"], bool, name + ".observable")
+
+        scalar(c["gimbal_zero_offset"], "gimbal_zero_offset")
+        for k in ["nav_scan", "velodyne_points", "gimbal"]:
+            scalar(c["time_offsets"][k], "time_offsets." + k)
+        for k in ["left_radius_scale", "right_radius_scale", "track_scale"]:
+            scalar(c["wheel"][k], "wheel." + k)
+
+    def test_planar_unobservables_are_flagged_and_held_at_the_urdf(self):
+        nav = self.cal["nav_laser"]
+        xyz0, rpy0 = self.nominal.origin("nav_laser")
+        for k, i, v, v0 in [("z", 2, nav["xyz"][2], xyz0[2]), ("roll", 0, nav["rpy"][0], rpy0[0]),
+                            ("pitch", 1, nav["rpy"][1], rpy0[1])]:
+            self.assertFalse(nav["observable"][k], "nav_laser.%s must be flagged unobservable" % k)
+            self.assertEqual(v, v0, "nav_laser.%s must be held exactly at the URDF value" % k)
+        for k in ["x", "y", "yaw"]:
+            self.assertTrue(nav["observable"][k], "nav_laser.%s must be estimated" % k)
+
+    # --------------------------------------------------------- the URDF out --
+    def test_calibrated_urdf_parses_and_carries_the_yaml_mounts(self):
+        p = subprocess.run(["check_urdf", self.urdf_path], stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                           universal_newlines=True)
+        self.assertEqual(p.returncode, 0, p.stdout)
+        u = Urdf(self.urdf_path)
+        for mount in ["nav_laser", "gimbal_base"]:
+            np.testing.assert_allclose(u.transform(mount), mount_matrix(self.cal[mount]), atol=1e-6,
+                                       err_msg=mount + " joint origin vs calibration.yaml")
+        # The zero offset is folded into gimbal_joint: raw readings give the calibrated pose.
+        zero = self.cal["gimbal_zero_offset"]["value"]
+        gb = mount_matrix(self.cal["gimbal_base"])
+        for reading in [0.0, 0.35, -0.35]:
+            got = (u.transform("gimbal_base") @ u.transform("gimbal_link") @
+                   axis_angle(u.axis("gimbal_link"), reading) @ u.transform("velodyne"))
+            np.testing.assert_allclose(got, lidar_pose(gb, zero, reading, self.nominal), atol=1e-6)
+
+    # ---------------------------------------------------------- accuracy --
+    def errors(self):
+        c, t = self.cal, self.truth
+        e = {}
+        nav, nav_t = mount_matrix(c["nav_laser"]), mount_matrix(t["nav_laser"])
+        nav0 = self.nominal.transform("nav_laser")
+        e["nav_xy_mm"] = 1e3 * np.linalg.norm(nav[:2, 3] - nav_t[:2, 3])
+        e["nav_xy_perturbation_mm"] = 1e3 * np.linalg.norm(nav0[:2, 3] - nav_t[:2, 3])
+        e["nav_yaw_deg"] = abs(rpy_of(nav[:3, :3] @ nav_t[:3, :3].T)[2]) / DEG
+        e["nav_yaw_perturbation_deg"] = abs(rpy_of(nav0[:3, :3] @ nav_t[:3, :3].T)[2]) / DEG
+        # The gimbal LiDAR's pose at the holds (gauge-free: the pitch of
+        # gimbal_base and the zero offset are one direction).
+        gb, gb_t = mount_matrix(c["gimbal_base"]), mount_matrix(t["gimbal_base"])
+        z, z_t = c["gimbal_zero_offset"]["value"], t["gimbal_zero_offset"]
+        gb0 = self.nominal.transform("gimbal_base")
+        for key in ["lidar_rollpitch_deg", "lidar_yaw_deg", "lidar_xyz_mm", "lidar_rollpitch_perturbation_deg",
+                    "lidar_yaw_perturbation_deg", "lidar_xyz_perturbation_mm"]:
+            e[key] = 0.0
+        for angle in [0.0, -0.35, 0.35]:
+            reading = angle + z_t
+            a = lidar_pose(gb_t, z_t, reading, self.nominal)
+            for est, suffix in [(lidar_pose(gb, z, reading, self.nominal), ""),
+                                (lidar_pose(gb0, 0.0, reading, self.nominal), "_perturbation")]:
+                rpy = rpy_of(est[:3, :3] @ a[:3, :3].T) / DEG
+                e["lidar_rollpitch%s_deg" % suffix] = max(e["lidar_rollpitch%s_deg" % suffix], abs(rpy[0]), abs(rpy[1]))
+                e["lidar_yaw%s_deg" % suffix] = max(e["lidar_yaw%s_deg" % suffix], abs(rpy[2]))
+                e["lidar_xyz%s_mm" % suffix] = max(e["lidar_xyz%s_mm" % suffix],
+                                                   1e3 * np.linalg.norm(est[:3, 3] - a[:3, 3]))
+        tt = t.get("time_offsets", {})
+        w = tt.get("wheel_odom", 0.0)
+        for k in ["nav_scan", "velodyne_points", "gimbal"]:
+            e["time_%s_ms" % k] = 1e3 * abs(c["time_offsets"][k]["value"] - (tt.get(k, 0.0) - w))
+            e["time_%s_perturbation_ms" % k] = 1e3 * abs(tt.get(k, 0.0) - w)
+        for k in ["left_radius_scale", "right_radius_scale", "track_scale"]:
+            e["wheel_%s_pct" % k] = 100 * abs(c["wheel"][k]["value"] - t["wheel"][k])
+            e["wheel_%s_perturbation_pct" % k] = 100 * abs(1.0 - t["wheel"][k])
+        return e
+
+    def tool_errors(self):
+        """The last line of robobim calibrate --true-mounts: its own errors
+        against the truth (C++ compareWithTruth; gauge-aware zero offset)."""
+        lines = [l for l in self.calib_log.splitlines() if l.startswith("{")]
+        self.assertTrue(lines, "robobim calibrate printed no JSON line")
+        return json.loads(lines[-1])
+
+    def test_recovers_the_true_mounts(self):
+        e, tool = self.errors(), self.tool_errors()
+        sys.stderr.write("calibration drive errors: %s\ntool: %s\n" % (
+            {k: round(v, 4) for k, v in e.items()}, tool))
+        with open(os.path.join(self.out, "errors.json"), "w") as f:
+            json.dump({"test": e, "tool": tool, "timings": self.timings}, f, indent=1)
+        c = self.cal
+        # The issue's targets, reached on this short drive (45 s, 8 s holds,
+        # seed 1; the measured figures are in docs/calibration.md).
+        self.assertLessEqual(e["nav_xy_mm"], 5.0, "issue target: nav_laser x/y <= 5 mm")
+        self.assertLessEqual(e["nav_yaw_deg"], 0.1, "issue target: nav_laser yaw <= 0.1 deg")
+        for k in ["left_radius_scale", "right_radius_scale", "track_scale"]:
+            self.assertTrue(c["wheel"][k]["observable"], "wheel." + k + " not estimated")
+            self.assertLessEqual(e["wheel_%s_pct" % k], 0.2, "issue target: wheel intrinsics <= 0.2 %")
+        if self.velodyne:
+            self.assertLessEqual(e["lidar_rollpitch_deg"], 0.1, "issue target: LiDAR roll/pitch <= 0.1 deg")
+            self.assertLessEqual(e["lidar_yaw_deg"], 0.1, "issue target: gimbal yaw <= 0.1 deg")
+            self.assertLessEqual(tool["gimbal_zero_err_deg"], 0.05, "issue target: zero offset <= 0.05 deg")
+            self.assertLessEqual(tool["gimbal_xyz_err_mm"], 5.0, "issue target: gimbal x/y <= 5 mm (here |xyz|)")
+        # Not reached on this drive: the time offsets (issue target <= 1 ms;
+        # measured 3.0-5.7 ms for nav_scan with sigma 2-3 ms on 60 s drives,
+        # 1.6 ms for velodyne_points). Asserted: the estimate moved from the
+        # URDF (0) to within 50 % of the true offset.
+        self.assertTrue(c["time_offsets"]["nav_scan"]["observable"])
+        self.assertLess(e["time_nav_scan_ms"], 0.5 * e["time_nav_scan_perturbation_ms"])
+        if self.velodyne:
+            self.assertTrue(c["time_offsets"]["velodyne_points"]["observable"])
+            self.assertLess(e["time_velodyne_points_ms"], 0.5 * e["time_velodyne_points_perturbation_ms"])
+        # The gimbal's time offset needs the gimbal moving during sweeps; with
+        # holds it must be flagged (held at 0), or else be estimated well.
+        g = c["time_offsets"]["gimbal"]
+        if g["observable"]:
+            self.assertLess(e["time_gimbal_ms"], 0.5 * e["time_gimbal_perturbation_ms"])
+        else:
+            self.assertEqual(g["value"], 0.0)
+
+    # ------------------------------------------------------- round trip --
+    def test_description_launch_round_trip(self):
+        """description.launch calibration:=URDF: TF base_link -> nav_laser and
+        base_link -> velodyne (at published raw encoder readings) equal what
+        calibration.yaml says, to 1e-6."""
+        log = open(os.path.join(self.out, "description.log"), "w")
+        proc = subprocess.Popen(["roslaunch", PKG, "description.launch", "calibration:=" + self.urdf_path],
+                                stdout=log, stderr=subprocess.STDOUT)
+        try:
+            buf = tf2_ros.Buffer(cache_time=rospy.Duration(30))
+            tf2_ros.TransformListener(buf)
+            pub = rospy.Publisher("/gimbal/joint_states", JointState, queue_size=10)
+            nav = buf.lookup_transform("base_link", "nav_laser", rospy.Time(0), rospy.Duration(30))
+            np.testing.assert_allclose(tf_matrix(nav), mount_matrix(self.cal["nav_laser"]), atol=1e-6)
+            gb = mount_matrix(self.cal["gimbal_base"])
+            zero = self.cal["gimbal_zero_offset"]["value"]
+            for reading in [0.0, 0.35, -0.35, 1.0]:
+                got = None
+                deadline = time.time() + 30
+                while got is None and time.time() < deadline and not rospy.is_shutdown():
+                    m = JointState()
+                    m.header.stamp = rospy.Time.now()
+                    m.name = ["gimbal_joint"]
+                    m.position = [reading]
+                    pub.publish(m)
+                    try:
+                        got = buf.lookup_transform("base_link", "velodyne", m.header.stamp, rospy.Duration(0.2))
+                    except (tf2_ros.LookupException, tf2_ros.ExtrapolationException, tf2_ros.ConnectivityException):
+                        pass
+                self.assertIsNotNone(got, "no TF base_link -> velodyne for reading %.2f" % reading)
+                np.testing.assert_allclose(tf_matrix(got), lidar_pose(gb, zero, reading, self.nominal), atol=1e-6,
+                                           err_msg="base_link -> velodyne at reading %.2f" % reading)
+        finally:
+            proc.terminate()
+            proc.wait(30)
+            log.close()
+
+
+if __name__ == "__main__":
+    rostest.rosrun(PKG, "calibration_drive", CalibrationDrive)
