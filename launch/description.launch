@@ -6,7 +6,9 @@
   Args:
     urdf                   URDF file (default: the package's robobim.urdf)
     calibration            calibrated URDF written by `robobim calibrate`
-                           (replaces `urdf` when set)
+                           (replaces `urdf` when set), or its calibration.yaml
+                           (a .yaml/.yml file: the URDF is made from `urdf` and
+                           the YAML by `robobim calibrated-urdf`)
     joint_states           topic with the gimbal joint state
     joint_state_publisher  true: also run joint_state_publisher (all joints at 0
                            unless something publishes on joint_states)
@@ -20,7 +22,11 @@
   <arg name="sweep" default="false"/>
   <arg name="publish_frequency" default="50.0"/>
 
-  <param name="robot_description" textfile="$(eval arg('calibration') if arg('calibration') else arg('urdf'))"/>
+  <arg name="calibration_yaml" value="$(eval arg('calibration').endswith(('.yaml', '.yml')))"/>
+  <param unless="$(arg calibration_yaml)" name="robot_description"
+         textfile="$(eval arg('calibration') if arg('calibration') else arg('urdf'))"/>
+  <param if="$(arg calibration_yaml)" name="robot_description"
+         command="$(find robobim)/scripts/robobim calibrated-urdf --calibration $(arg calibration) --urdf $(arg urdf)"/>
 
   <node pkg="robot_state_publisher" type="robot_state_publisher" name="robot_state_publisher">
     <remap from="joint_states" to="$(arg joint_states)"/>

@@ -47,6 +47,10 @@ install(TARGETS robobim_calibration_nodelets
 # robobim calibrate (--bag FILE | --sim) --out DIR: the only part that links ROS (rosbag).
 robobim_add_tool(calibrate tools/calibrate.cpp LIBS robobim_calibration_pipeline ${catkin_LIBRARIES})
 target_compile_definitions(robobim_calibrate PRIVATE ROBOBIM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+# robobim calibrated-urdf --calibration calibration.yaml: the calibrated URDF on
+# stdout (description.launch calibration:=FILE.yaml).
+robobim_add_tool(calibrated_urdf tools/calibrated_urdf.cpp LIBS robobim_calibration)
+target_compile_definitions(robobim_calibrated_urdf PRIVATE ROBOBIM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 if(CATKIN_ENABLE_TESTING)
   set(_t ${PROJECT_SOURCE_DIR}/test/unit)
@@ -67,7 +71,7 @@ if(CATKIN_ENABLE_TESTING)
   # A short simulated drive -> bag -> robobim calibrate --bag -> checks and
   # the description.launch round trip (test/integration/test_calibration_drive.py).
   robobim_add_rostest(test/integration/calibration_drive.test
-                      DEPENDENCIES robobim_calibration_nodelets robobim_calibrate robobim_sim_nodelets TIMEOUT 900)
+                      DEPENDENCIES robobim_calibration_nodelets robobim_calibrate robobim_calibrated_urdf robobim_sim_nodelets TIMEOUT 900)
   foreach(t test_calibration_wheel test_calibration_residuals)
     if(TARGET ${t})
       target_include_directories(${t} PRIVATE ${PROJECT_SOURCE_DIR}/src/calibration)

@@ -356,11 +356,19 @@ class CalibrationDrive(unittest.TestCase):
 
     # ------------------------------------------------------- round trip --
     def test_description_launch_round_trip(self):
-        """description.launch calibration:=URDF: TF base_link -> nav_laser and
-        base_link -> velodyne (at published raw encoder readings) equal what
-        calibration.yaml says, to 1e-6."""
-        log = open(os.path.join(self.out, "description.log"), "w")
-        proc = subprocess.Popen(["roslaunch", PKG, "description.launch", "calibration:=" + self.urdf_path],
+        """description.launch calibration:=robobim_calibrated.urdf: TF
+        base_link -> nav_laser and base_link -> velodyne (at published raw
+        encoder readings) equal what calibration.yaml says, to 1e-6."""
+        self.round_trip(self.urdf_path, "description_urdf.log")
+
+    def test_description_launch_from_the_yaml(self):
+        """The same with calibration:=calibration.yaml (robobim calibrated-urdf
+        makes the URDF inside the launch)."""
+        self.round_trip(self.yaml_path, "description_yaml.log")
+
+    def round_trip(self, calibration, log_name):
+        log = open(os.path.join(self.out, log_name), "w")
+        proc = subprocess.Popen(["roslaunch", PKG, "description.launch", "calibration:=" + calibration],
                                 stdout=log, stderr=subprocess.STDOUT)
         try:
             buf = tf2_ros.Buffer(cache_time=rospy.Duration(30))
