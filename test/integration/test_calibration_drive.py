@@ -354,6 +354,70 @@ class CalibrationDrive(unittest.TestCase):
         else:
             self.assertEqual(g["value"], 0.0)
 
+    # ------------------------------------------------- bad input, robot --
+    def write_bag(self, path, wheel=True, clouds=True):
+        import rosbag
+        from nav_msgs.msg import Odometry
+        from sensor_msgs.msg import PointCloud2, PointField
+        bag = rosbag.Bag(path, "w")
+        try:
+            for i in range(100):
+                t = rospy.Time(10 + 0.02 * i)
+                if wheel:
+                    o = Odometry()
+                    o.header.stamp = t
+                    o.pose.pose.position.x = 0.01 * i
+                    o.pose.pose.orientation.w = 1.0
+                    bag.write("/wheel_odom", o, t)
+                if i % 10 == 0:
+                    j = JointState()
+                    j.header.stamp = t
+                    j.name = ["some_other_joint"]
+                    j.position = [0.1]
+                    bag.write("/gimbal/joint_states", j, t)
+                if clouds and i % 5 == 0:
+                    c = PointCloud2()  # x y z only: no per-point time
+                    c.header.stamp = t
+                    c.header.frame_id = "velodyne"
+                    c.fields = [PointField(n, 4 * k, PointField.FLOAT32, 1) for k, n in enumerate("xyz")]
+                    c.height, c.width, c.point_step = 1, 2, 12
+                    c.row_step = 24
+                    c.data = bytes(24)
+                    bag.write("/velodyne_points", c, t)
+        finally:
+            bag.close()
+
+    def test_bag_without_usable_streams_gives_clear_errors(self):
+        """A cloud without `time` and joint states without the gimbal joint
+        are skipped and counted (not fatal); no scans and no usable sweeps,
+        or no wheel odometry, is an error naming the topic."""
+        bad = os.path.join(self.out, "bad.bag")
+        self.write_bag(bad)
+        rc, out = run([tool("robobim_calibrate"), "--bag", bad, "--out", os.path.join(self.out, "bad")],
+                      os.path.join(self.out, "bad.log"), timeout=120)
+        self.assertEqual(rc, 1, out)
+        self.assertIn("/velodyne_points: no 'time' field", out)
+        self.assertIn("no joint named 'gimbal_joint'", out)
+        self.assertIn("read 100 wheel odometry, 0 scans, 0 sweeps, 0 gimbal joint states", out)
+        self.assertIn("skipped: 0 wheel, 0 scans, 20 sweeps, 10 joint states", out)
+        self.assertIn("nothing to calibrate", out)
+        nowheel = os.path.join(self.out, "nowheel.bag")
+        self.write_bag(nowheel, wheel=False, clouds=False)
+        rc, out = run([tool("robobim_calibrate"), "--bag", nowheel, "--out", os.path.join(self.out, "nowheel")],
+                      os.path.join(self.out, "nowheel.log"), timeout=120)
+        self.assertEqual(rc, 1, out)
+        self.assertIn("no usable wheel odometry on /wheel_odom", out)
+
+    def test_robot_drive_refuses_without_confirm(self):
+        """sim:=false without confirm:=true: the drive refuses to move and the
+        launch ends by itself (rosbag record closes its bag)."""
+        rc, out = run(["roslaunch", PKG, "calibration_drive.launch", "sim:=false",
+                       "bag:=" + os.path.join(self.out, "robot.bag"), "duration:=5"],
+                      os.path.join(self.out, "robot.log"), timeout=120)
+        self.assertEqual(rc, 0, out[-3000:])
+        self.assertIn("needs confirm:=true", out)
+        self.assertNotIn("CalibrationDrive: starting", out)
+
     # ------------------------------------------------------- round trip --
     def test_description_launch_round_trip(self):
         """description.launch calibration:=robobim_calibrated.urdf: TF
