@@ -130,6 +130,10 @@ class CalibrationDriveNodelet : public nodelet::Nodelet {
     last_odom_wall_ = ros::WallTime::now();
     last_odom_stamp_ = t;
     if (waiting_) return;
+    const double late = (ros::Time::now() - t).toSec();
+    if (driving_ && late > odom_timeout_ / 2)
+      NODELET_WARN_THROTTLE(5.0, "CalibrationDrive: wheel_odom arrives %.2f s late: commands this late run into the "
+                            "chassis' cmd_vel timeout (on the simulator: lower real_time_factor)", late);
     if (start_.isZero()) {
       start_ = t + ros::Duration(start_delay_);
       NODELET_INFO("CalibrationDrive: starting in %.1f s (gimbal to its first hold)", start_delay_);
