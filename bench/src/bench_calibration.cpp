@@ -3,10 +3,14 @@
 // the calibration, and its errors against the truth (expressed in the same
 // gauge for the gimbal pitch / zero offset pair, see docs/calibration.md).
 // Writes one JSON line per seed and, with --dump DIR, the pose streams that
-// bench/calibration feeds to OpenCV's calibrateHandEye.
+// bench/calibration feeds to OpenCV's calibrateHandEye. With --sim N it
+// also runs N calibration drives of the simulator core through the real
+// front-ends (runSimulatedCalibrationDrive, slow) and prints one JSON line
+// per drive with "source": "sim".
 #include "robobim/calibration/calibrator.h"
 #include "robobim/calibration/geometry.h"
 #include "robobim/calibration/hand_eye.h"
+#include "robobim/calibration/sim_drive.h"
 #include "robobim/calibration/synthetic.h"
 #include "robobim/calibration/wheel_model.h"
 #include "robobim/common/robot_model.h"
@@ -14,6 +18,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <cstdint>
 #include <fstream>
 #include <iostream>
 #include <sstream>
@@ -28,7 +33,9 @@ void usage() {
   std::cout << "Usage: bench_calibration [--seeds N] [--first-seed K] [--duration S] [--no-ground-plane]\n"
                "                         [--motion figure8|straight|rotation|left] [--sweep]\n"
                "                         [--stride S] [--interval S] [--threads N]\n"
-               "                         [--dump DIR] [--verbose]\n";
+               "                         [--dump DIR] [--verbose]\n"
+               "                         [--sim N] [--sim-duration S] [--sim-true-mounts FILE|perturbed]\n"
+               "  --seeds 0 with --sim N runs the simulator drives only.\n";
 }
 
 double deg(double r) { return r * 180.0 / M_PI; }
@@ -55,6 +62,65 @@ void dumpStream(const std::string& path, const CalibrationData& d, const std::ve
   }
 }
 
+// One JSON line of a calibration result against the truth: per parameter
+// the error (display units), sigma, observability and whether it was held
+// at the prior (URDF) value; then the summary of compareWithTruth (the
+// gimbal in the calibration's gauge) and the x/y of gimbal_base.
+std::string resultJson(const std::string& source, int seed, double duration, const CalibrationResult& r,
+                       const CalibrationParameters& truth, const CalibrationParameters& nominal,
+                       const SensorGeometry& g, const std::vector<double>& true_angles) {
+  const int held = gimbalGaugeCoordinate(g, nominal.gimbal_base);
+  CalibrationParameters t = truth;
+  const GimbalSplit eq = equivalentGimbalGauge(truth.gimbal_base, truth.gimbal_zero_offset, g,
+                                               nominal.gimbal_base, held);
+  if (eq.ok) {
+    t.gimbal_base = eq.gimbal_base;
+    t.gimbal_zero_offset = eq.zero_offset;
+  }
+  const Eigen::VectorXd tv = t.toVector(), ev = r.params.toVector(), nv = nominal.toVector();
+  const TruthErrors e = compareWithTruth(r, truth, nominal, g, true_angles);
+  std::ostringstream js;
+  js.precision(6);
+  js << "{\"source\": \"" << source << "\", \"seed\": " << seed << ", \"runtime_s\": " << r.runtime
+     << ", \"duration_s\": " << duration;
+  for (int p = 0; p < kNumParams; ++p) {
+    js << ", \"" << paramName(p) << "\": {\"err\": " << toDisplayUnit(p, ev[p] - tv[p])
+       << ", \"sigma\": " << toDisplayUnit(p, r.estimates[p].sigma)
+       << ", \"observable\": " << (r.estimates[p].observable ? "true" : "false")
+       << ", \"held_at_prior\": " << (std::abs(ev[p] - nv[p]) <= 1e-12 ? "true" : "false") << "}";
+  }
+  js << ", \"nav_xy_err_mm\": " << e.nav_xy_mm << ", \"nav_yaw_err_deg\": " << e.nav_yaw_deg
+     << ", \"gimbal_xy_err_mm\": "
+     << 1e3 * (r.params.gimbal_base.translation().head<2>() - t.gimbal_base.translation().head<2>()).norm()
+     << ", \"gimbal_z_err_mm\": "
+     << 1e3 * std::abs(r.params.gimbal_base.translation().z() - t.gimbal_base.translation().z())
+     << ", \"gimbal_xyz_err_mm\": " << e.gimbal_xyz_mm << ", \"gimbal_yaw_err_deg\": " << e.gimbal_yaw_deg
+     << ", \"lidar_rollpitch_err_deg\": " << e.lidar_rollpitch_deg << ", \"lidar_xyz_err_mm\": " << e.lidar_xyz_mm
+     << ", \"gimbal_zero_err_deg\": " << e.gimbal_zero_deg << ", \"time_offset_err_ms\": " << e.time_offset_ms
+     << ", \"wheel_err_pct\": " << e.wheel_pct;
+  js << ", \"unobservable\": [";
+  for (size_t k = 0; k < r.unobservable_directions.size(); ++k)
+    js << (k ? ", " : "") << "\"" << r.unobservable_directions[k] << "\"";
+  js << "], \"drive_ok\": " << (r.drive_ok ? "true" : "false") << ", \"iterations\": " << r.iterations << "}";
+  return js.str();
+}
+
+// A true_mounts file (docs/interfaces.md) of these parameters, for the simulator.
+void writeTrueMounts(const std::string& path, const CalibrationParameters& p) {
+  const Eigen::VectorXd v = p.toVector();
+  std::ofstream f(path);
+  f.precision(12);
+  f << "nav_laser: {xyz: [" << v[kNavX] << ", " << v[kNavY] << ", " << v[kNavZ] << "], rpy: [" << v[kNavRoll]
+    << ", " << v[kNavPitch] << ", " << v[kNavYaw] << "]}\n";
+  f << "gimbal_base: {xyz: [" << v[kGimbalX] << ", " << v[kGimbalY] << ", " << v[kGimbalZ] << "], rpy: ["
+    << v[kGimbalRoll] << ", " << v[kGimbalPitch] << ", " << v[kGimbalYaw] << "]}\n";
+  f << "gimbal_zero_offset: " << v[kGimbalZeroOffset] << "\n";
+  f << "time_offsets: {nav_scan: " << v[kTimeOffsetNavScan] << ", velodyne_points: " << v[kTimeOffsetLidar]
+    << ", gimbal: " << v[kTimeOffsetGimbal] << "}\n";
+  f << "wheel: {left_radius_scale: " << v[kLeftRadiusScale] << ", right_radius_scale: " << v[kRightRadiusScale]
+    << ", track_scale: " << v[kTrackScale] << "}\n";
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -62,6 +128,9 @@ int main(int argc, char** argv) {
   double duration = 180;
   bool ground = true, verbose = false, sweep = false;
   std::string dump, motion = "figure8";
+  int sim_runs = 0;
+  double sim_duration = 90;
+  std::string sim_true_mounts = std::string(ROBOBIM_SOURCE_DIR) + "/config/calibration/true_mounts_example.yaml";
   CalibrationOptions base_opt;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
@@ -80,6 +149,9 @@ int main(int argc, char** argv) {
     else if (a == "--sweep") sweep = true;
     else if (a == "--dump") dump = next();
     else if (a == "--verbose") verbose = true;
+    else if (a == "--sim") sim_runs = std::stoi(next());
+    else if (a == "--sim-duration") sim_duration = std::stod(next());
+    else if (a == "--sim-true-mounts") sim_true_mounts = next();
     else if (a == "--stride") base_opt.stride = std::stod(next());
     else if (a == "--interval") base_opt.interval = std::stod(next());
     else if (a == "--threads") base_opt.threads = std::stoi(next());
@@ -94,7 +166,6 @@ int main(int argc, char** argv) {
   const RobotModel model = RobotModel::loadDefault(ROBOBIM_SOURCE_DIR);
   const SensorGeometry g = SensorGeometry::fromRobotModel(model);
   const CalibrationParameters nominal = CalibrationParameters::fromRobotModel(model);
-  const int held = gimbalGaugeCoordinate(g, nominal.gimbal_base);
 
   for (int seed = first; seed < first + seeds; ++seed) {
     const CalibrationParameters truth = perturbedParameters(nominal, static_cast<uint32_t>(seed));
@@ -112,35 +183,7 @@ int main(int argc, char** argv) {
     opt.verbose = verbose;
     const CalibrationResult r = calibrate(data, g, nominal, opt);
 
-    // Truth in the calibration's gauge (pitch of gimbal_base at the URDF's).
-    CalibrationParameters t = truth;
-    const GimbalSplit eq = equivalentGimbalGauge(truth.gimbal_base, truth.gimbal_zero_offset, g,
-                                                 nominal.gimbal_base, held);
-    if (eq.ok) {
-      t.gimbal_base = eq.gimbal_base;
-      t.gimbal_zero_offset = eq.zero_offset;
-    }
-    const Eigen::VectorXd tv = t.toVector(), ev = r.params.toVector();
-    // Roll/pitch error of the LiDAR itself at the gimbal holds (base frame).
-    double lidar_rp = 0;
-    for (double h : cfg.gimbal_angles) {
-      const double reading = h + truth.gimbal_zero_offset;
-      const Eigen::Matrix3d E = g.lidarPose(truth, reading).linear().transpose() * g.lidarPose(r.params, reading).linear();
-      const Eigen::Vector3d rpy = rpyFromRotation(g.lidarPose(truth, reading).linear() * E *
-                                                  g.lidarPose(truth, reading).linear().transpose());
-      lidar_rp = std::max({lidar_rp, std::abs(rpy.x()), std::abs(rpy.y())});
-    }
-    std::ostringstream js;
-    js.precision(6);
-    js << "{\"seed\": " << seed << ", \"runtime_s\": " << r.runtime << ", \"duration_s\": " << duration;
-    for (int p = 0; p < kNumParams; ++p) {
-      js << ", \"" << paramName(p) << "\": {\"err\": " << toDisplayUnit(p, ev[p] - tv[p])
-         << ", \"sigma\": " << toDisplayUnit(p, r.estimates[p].sigma)
-         << ", \"observable\": " << (r.estimates[p].observable ? "true" : "false") << "}";
-    }
-    js << ", \"lidar_rollpitch_err_deg\": " << deg(lidar_rp);
-    js << ", \"drive_ok\": " << (r.drive_ok ? "true" : "false") << ", \"iterations\": " << r.iterations << "}";
-    std::cout << js.str() << std::endl;
+    std::cout << resultJson("synthetic", seed, duration, r, truth, nominal, g, cfg.gimbal_angles) << std::endl;
     if (verbose) {
       for (const auto& v : r.verdict) std::cerr << "  fix: " << v << "\n";
       for (const auto& v : r.notes) std::cerr << "  note: " << v << "\n";
@@ -185,6 +228,45 @@ int main(int argc, char** argv) {
                    "lidar truth" + pose12(g.lidarPose(truth, reading)) + " ours" +
                        pose12(g.lidarPose(r.params, reading)));
       }
+    }
+  }
+  // The simulator pipeline: a calibration drive through the real front-ends.
+  for (int k = 0; k < sim_runs; ++k) {
+    const int seed = first + k;
+    SimDriveConfig sc;
+    sc.package_dir = ROBOBIM_SOURCE_DIR;
+    sc.duration = sim_duration;
+    sc.seed = static_cast<uint64_t>(seed);
+    sc.true_mounts = sim_true_mounts;
+    if (sim_true_mounts == "perturbed") {
+      std::ostringstream path;
+      path << (dump.empty() ? std::string("/tmp") : dump) << "/sim_true_mounts_seed" << seed << ".yaml";
+      writeTrueMounts(path.str(), perturbedParameters(nominal, static_cast<uint32_t>(seed)));
+      sc.true_mounts = path.str();
+    }
+    FrontEndOptions fo;
+    fo.ground_planes = ground;
+    try {
+      const SimDriveResult drive = runSimulatedCalibrationDrive(sc, fo);
+      CalibrationOptions opt = base_opt;
+      opt.use_ground_plane = ground;
+      opt.verbose = verbose;
+      const CalibrationResult r = calibrate(drive.data, drive.geometry, drive.nominal, opt);
+      std::string js = resultJson("sim", seed, sim_duration, r, drive.truth, drive.nominal, drive.geometry,
+                                  sc.gimbal_angles);
+      std::ostringstream extra;
+      extra.precision(6);
+      extra << ", \"sim_wall_s\": " << drive.wall_time << ", \"distance_m\": " << drive.distance
+            << ", \"scans_lost\": " << drive.stats.scans_lost << ", \"sweeps\": " << drive.stats.sweeps
+            << ", \"floors\": " << drive.stats.floors << ", \"true_mounts\": \"" << sc.true_mounts << "\"}";
+      js.pop_back();
+      std::cout << js << extra.str() << std::endl;
+      if (verbose) {
+        for (const auto& v : r.verdict) std::cerr << "  fix: " << v << "\n";
+        for (const auto& v : r.notes) std::cerr << "  note: " << v << "\n";
+      }
+    } catch (const std::exception& ex) {
+      std::cout << "{\"source\": \"sim\", \"seed\": " << seed << ", \"error\": \"" << ex.what() << "\"}" << std::endl;
     }
   }
   return 0;

@@ -59,5 +59,6 @@ if(CATKIN_ENABLE_TESTING)
   endforeach()
 endif()
 
+# (pipeline: bench_calibration --sim N runs the simulator calibration drive too)
 robobim_add_bench(calibration ${PROJECT_SOURCE_DIR}/bench/src/bench_calibration.cpp
-                  LIBS robobim_calibration)
+                  LIBS robobim_calibration_pipeline)
