@@ -19,6 +19,7 @@
 #include <cstdlib>
 #include <cstring>
 #include <cstdint>
+#include <ctime>
 #include <fstream>
 #include <iostream>
 #include <sstream>
@@ -39,6 +40,15 @@ void usage() {
 }
 
 double deg(double r) { return r * 180.0 / M_PI; }
+
+// CPU time of this process [s]: the calibrate() call runs on this thread
+// (threads = 1 unless --threads), and the machine is shared, so wall time
+// alone says little.
+double processCpuSeconds() {
+  timespec ts{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+  return ts.tv_sec + 1e-9 * ts.tv_nsec;
+}
 
 // Pose streams for OpenCV: wheel pose (odom) and sensor pose at the same
 // stamps, the wheel interpolated at the sensor stamp as a user would do
@@ -68,7 +78,7 @@ void dumpStream(const std::string& path, const CalibrationData& d, const std::ve
 // gimbal in the calibration's gauge) and the x/y of gimbal_base.
 std::string resultJson(const std::string& source, int seed, double duration, const CalibrationResult& r,
                        const CalibrationParameters& truth, const CalibrationParameters& nominal,
-                       const SensorGeometry& g, const std::vector<double>& true_angles) {
+                       const SensorGeometry& g, const std::vector<double>& true_angles, double cpu_s) {
   const int held = gimbalGaugeCoordinate(g, nominal.gimbal_base);
   CalibrationParameters t = truth;
   const GimbalSplit eq = equivalentGimbalGauge(truth.gimbal_base, truth.gimbal_zero_offset, g,
@@ -82,7 +92,7 @@ std::string resultJson(const std::string& source, int seed, double duration, con
   std::ostringstream js;
   js.precision(6);
   js << "{\"source\": \"" << source << "\", \"seed\": " << seed << ", \"runtime_s\": " << r.runtime
-     << ", \"duration_s\": " << duration;
+     << ", \"cpu_s\": " << cpu_s << ", \"duration_s\": " << duration;
   for (int p = 0; p < kNumParams; ++p) {
     js << ", \"" << paramName(p) << "\": {\"err\": " << toDisplayUnit(p, ev[p] - tv[p])
        << ", \"sigma\": " << toDisplayUnit(p, r.estimates[p].sigma)
@@ -181,9 +191,11 @@ int main(int argc, char** argv) {
     CalibrationOptions opt = base_opt;
     opt.use_ground_plane = ground;
     opt.verbose = verbose;
+    const double cpu0 = processCpuSeconds();
     const CalibrationResult r = calibrate(data, g, nominal, opt);
+    const double cpu = processCpuSeconds() - cpu0;
 
-    std::cout << resultJson("synthetic", seed, duration, r, truth, nominal, g, cfg.gimbal_angles) << std::endl;
+    std::cout << resultJson("synthetic", seed, duration, r, truth, nominal, g, cfg.gimbal_angles, cpu) << std::endl;
     if (verbose) {
       for (const auto& v : r.verdict) std::cerr << "  fix: " << v << "\n";
       for (const auto& v : r.notes) std::cerr << "  note: " << v << "\n";
@@ -251,9 +263,11 @@ int main(int argc, char** argv) {
       CalibrationOptions opt = base_opt;
       opt.use_ground_plane = ground;
       opt.verbose = verbose;
+      const double cpu0 = processCpuSeconds();
       const CalibrationResult r = calibrate(drive.data, drive.geometry, drive.nominal, opt);
+      const double cpu = processCpuSeconds() - cpu0;
       std::string js = resultJson("sim", seed, sim_duration, r, drive.truth, drive.nominal, drive.geometry,
-                                  sc.gimbal_angles);
+                                  sc.gimbal_angles, cpu);
       std::ostringstream extra;
       extra.precision(6);
       extra << ", \"sim_wall_s\": " << drive.wall_time << ", \"distance_m\": " << drive.distance
