@@ -1,13 +1,12 @@
-#!/usr/bin/python3
 """OpenCV's calibrateHandEye (Tsai, Park, Horaud, Andreff, Daniilidis) on the
 pose streams that bench_calibration --dump writes, with the errors of each
 method and of ours against the truth.
 
 Usage: calibration_opencv.py --self-check
-       calibration_opencv.py DUMP_DIR SEED [SEED...]
+       calibration_opencv.py [--prefix seed|sim] DUMP_DIR SEED [SEED...]
 
 Dump format (bench/src/bench_calibration.cpp): one file per sensor pair and
-seed, seedK_nav.txt and seedK_lidar_<hold deg>.txt. First line
+seed, seedK_nav.txt and seedK_lidar_<hold deg>.txt (simK_... for the simulator drives). First line
 "# <sensor> truth <12> ours <12>" (R row-major then t, the sensor in
 base_link: truth and our estimate), then per sensor sample: stamp, the wheel
 pose odom_T_base interpolated at the sensor stamp with the nominal intrinsics
@@ -141,18 +140,18 @@ def read_stream(path):
     return truth, ours, wheel, sensor
 
 
-def evaluate_seed(dump, seed):
+def evaluate_seed(dump, seed, prefix="seed"):
     """Per method and for ours: errors on the nav LiDAR and on the gimbal
     LiDAR at each hold, and the combined figures of the benchmark (over the
     streams where the method returned a pose; `failed` counts the others)."""
-    files = sorted(f for f in os.listdir(dump) if f.startswith("seed%d_" % seed) and f.endswith(".txt"))
+    files = sorted(f for f in os.listdir(dump) if f.startswith("%s%d_" % (prefix, seed)) and f.endswith(".txt"))
     if not any(f.endswith("_nav.txt") for f in files):
         raise RuntimeError("no nav stream for seed %d in %s" % (seed, dump))
     out = {"ours": {"streams": {}, "status": {}}}
     for name, _ in METHODS:
         out[name] = {"streams": {}, "status": {}}
     for f in files:
-        key = f[len("seed%d_" % seed):-4]  # nav, lidar_0, lidar_-29, ...
+        key = f[len("%s%d_" % (prefix, seed)):-4]  # nav, lidar_0, lidar_-29, ...
         truth, ours, wheel, sensor = read_stream(os.path.join(dump, f))
         out["ours"]["streams"][key] = errors(ours, truth)
         out["ours"]["status"][key] = "ok"
@@ -195,8 +194,13 @@ def main(argv):
     if argv == ["--self-check"]:
         print(json.dumps({"self_check_ok": True, "self_check_worst": worst}))
         return 0
+    prefix = "seed"
+    if "--prefix" in argv:  # "sim": the simulator drives' streams (bench_calibration --sim N --dump DIR)
+        i = argv.index("--prefix")
+        prefix = argv[i + 1]
+        argv = argv[:i] + argv[i + 2:]
     dump, seeds = argv[0], [int(s) for s in argv[1:]]
-    per_seed = {s: evaluate_seed(dump, s) for s in seeds}
+    per_seed = {s: evaluate_seed(dump, s, prefix) for s in seeds}
     keys = ["xy_err_mm", "yaw_err_deg", "rollpitch_err_deg", "nav_z_err_mm", "nav_rollpitch_err_deg",
             "lidar_z_err_mm"]
     summary = {}

@@ -15,6 +15,7 @@
 #include "robobim/calibration/wheel_model.h"
 #include "robobim/common/robot_model.h"
 
+#include <algorithm>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -55,8 +56,8 @@ double processCpuSeconds() {
 // without knowing time offsets or intrinsics. Lines: t, then 12 numbers
 // (R row-major, t) of the wheel pose, then 12 of the sensor pose.
 void dumpStream(const std::string& path, const CalibrationData& d, const std::vector<OdometrySample>& s,
-                const std::vector<int>& keep, const std::string& header) {
-  const WheelOdometryModel w(d.wheel, 0.52);
+                const std::vector<int>& keep, const std::string& header, double nominal_track) {
+  const WheelOdometryModel w(d.wheel, nominal_track);
   std::ofstream f(path);
   f << "# " << header << "\n";
   f.precision(12);
@@ -69,6 +70,64 @@ void dumpStream(const std::string& path, const CalibrationData& d, const std::ve
       for (int r = 0; r < 3; ++r) f << " " << T->translation()[r];
     }
     f << "\n";
+  }
+}
+
+// The pose streams of one drive for OpenCV (bench/calibration_opencv.py):
+// PREFIX_nav.txt and PREFIX_lidar_<hold deg>.txt, one sample every
+// `interval` s; a gimbal-LiDAR sample is kept for a hold when the encoder
+// read that hold (+-0.003 rad) within 0.6 s of it.
+void dumpStreams(const std::string& prefix, const CalibrationData& data, const SensorGeometry& g,
+                 const CalibrationParameters& truth, const CalibrationParameters& ours,
+                 const std::vector<double>& true_angles, double interval) {
+  auto pick = [&](const std::vector<OdometrySample>& s, double gap, const std::function<bool(size_t)>& ok) {
+    std::vector<int> keep;
+    double last = -1e9;
+    for (size_t k = 0; k < s.size(); ++k)
+      if (s[k].stamp >= last + gap && ok(k)) keep.push_back(static_cast<int>(k)), last = s[k].stamp;
+    return keep;
+  };
+  auto pose12 = [](const Eigen::Isometry3d& T) {
+    std::ostringstream s;
+    s.precision(12);
+    for (int r = 0; r < 3; ++r)
+      for (int c = 0; c < 3; ++c) s << " " << T.linear()(r, c);
+    for (int r = 0; r < 3; ++r) s << " " << T.translation()[r];
+    return s.str();
+  };
+  if (!data.nav.empty())
+    dumpStream(prefix + "_nav.txt", data, data.nav, pick(data.nav, interval, [](size_t) { return true; }),
+               "nav truth" + pose12(g.navPose(truth)) + " ours" + pose12(g.navPose(ours)), g.wheel_track);
+  if (data.lidar.empty()) return;
+  // One stream per gimbal hold (OpenCV solves for one fixed X): the sweeps
+  // during which the encoder stayed still (+-0.003 rad over +-0.6 s) near the
+  // hold's expected reading (true angle + zero offset, +-0.05 rad: the
+  // simulator's controller holds the reading, the synthetic drive the true
+  // angle); the hold's reading is the median of those sweeps' readings.
+  for (double h : true_angles) {
+    const double expected = h + truth.gimbal_zero_offset;
+    std::vector<double> readings;
+    auto ok = [&](size_t k) {
+      const double tt = data.lidar[k].stamp - truth.time_offset_lidar;
+      double lo = 1e9, hi = -1e9, sum = 0;
+      int n = 0;
+      for (const auto& s : data.gimbal) {
+        if (std::abs(s.stamp - truth.time_offset_gimbal - tt) >= 0.6) continue;
+        lo = std::min(lo, s.angle), hi = std::max(hi, s.angle), sum += s.angle, ++n;
+      }
+      if (n == 0 || hi - lo > 0.006 || std::abs(sum / n - expected) > 0.05) return false;
+      readings.push_back(sum / n);
+      return true;
+    };
+    const std::vector<int> keep = pick(data.lidar, interval, ok);
+    if (keep.empty()) continue;
+    std::nth_element(readings.begin(), readings.begin() + readings.size() / 2, readings.end());
+    const double reading = readings[readings.size() / 2];
+    std::ostringstream name;
+    name << prefix << "_lidar_" << std::lround(deg(h)) << ".txt";
+    dumpStream(name.str(), data, data.lidar, keep,
+               "lidar truth" + pose12(g.lidarPose(truth, reading)) + " ours" + pose12(g.lidarPose(ours, reading)),
+               g.wheel_track);
   }
 }
 
@@ -201,46 +260,7 @@ int main(int argc, char** argv) {
       for (const auto& v : r.notes) std::cerr << "  note: " << v << "\n";
       for (const auto& v : r.unobservable_directions) std::cerr << "  weak: " << v << "\n";
     }
-    if (!dump.empty()) {
-      // Every `interval` seconds (non-overlapping chain of relative motions).
-      auto pick = [&](const std::vector<OdometrySample>& s, double gap, std::function<bool(size_t)> ok) {
-        std::vector<int> keep;
-        double last = -1e9;
-        for (size_t k = 0; k < s.size(); ++k)
-          if (s[k].stamp >= last + gap && ok(k)) keep.push_back(static_cast<int>(k)), last = s[k].stamp;
-        return keep;
-      };
-      std::ostringstream truth_nav, base;
-      base << dump << "/seed" << seed;
-      const Eigen::Isometry3d Xn = g.navPose(truth);
-      auto pose12 = [](const Eigen::Isometry3d& T) {
-        std::ostringstream s;
-        s.precision(12);
-        for (int r = 0; r < 3; ++r)
-          for (int c = 0; c < 3; ++c) s << " " << T.linear()(r, c);
-        for (int r = 0; r < 3; ++r) s << " " << T.translation()[r];
-        return s.str();
-      };
-      dumpStream(base.str() + "_nav.txt", data, data.nav, pick(data.nav, opt.interval, [](size_t) { return true; }),
-                 "nav truth" + pose12(Xn) + " ours" + pose12(g.navPose(r.params)));
-      // One stream per gimbal hold (OpenCV solves for one fixed X).
-      for (double h : cfg.gimbal_angles) {
-        const double reading = h + truth.gimbal_zero_offset;
-        auto ok = [&](size_t k) {
-          const double tt = data.lidar[k].stamp - truth.time_offset_lidar;
-          for (const auto& s : data.gimbal)
-            if (std::abs(s.stamp - truth.time_offset_gimbal - tt) < 0.6 &&
-                std::abs(s.angle - reading) > 0.003)
-              return false;
-          return true;
-        };
-        std::ostringstream name;
-        name << base.str() << "_lidar_" << std::lround(deg(h)) << ".txt";
-        dumpStream(name.str(), data, data.lidar, pick(data.lidar, opt.interval, ok),
-                   "lidar truth" + pose12(g.lidarPose(truth, reading)) + " ours" +
-                       pose12(g.lidarPose(r.params, reading)));
-      }
-    }
+    if (!dump.empty()) dumpStreams(dump + "/seed" + std::to_string(seed), data, g, truth, r.params, cfg.gimbal_angles, opt.interval);
   }
   // The simulator pipeline: a calibration drive through the real front-ends.
   for (int k = 0; k < sim_runs; ++k) {
@@ -275,6 +295,9 @@ int main(int argc, char** argv) {
             << ", \"floors\": " << drive.stats.floors << ", \"true_mounts\": \"" << sc.true_mounts << "\"}";
       js.pop_back();
       std::cout << js << extra.str() << std::endl;
+      if (!dump.empty())
+        dumpStreams(dump + "/sim" + std::to_string(seed), drive.data, drive.geometry, drive.truth, r.params,
+                    sc.gimbal_angles, opt.interval);
       if (verbose) {
         for (const auto& v : r.verdict) std::cerr << "  fix: " << v << "\n";
         for (const auto& v : r.notes) std::cerr << "  note: " << v << "\n";
