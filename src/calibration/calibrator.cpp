@@ -858,8 +858,19 @@ CalibrationResult calibrate(const CalibrationData& data, const SensorGeometry& g
               groupName(gi), r1.count[gi], r1.components[gi].x(), r1.components[gi].y());
 
   const std::vector<bool> active = activeCoordinates(c);
-  const ObservabilityAnalysis obs =
+  ObservabilityAnalysis obs =
       analyzeObservability(r2.information, options.prior_sigma, options.observability_ratio, active);
+  // A 2D scan matcher measures planar motion only: the nav LiDAR's z, roll
+  // and pitch enter the residuals at second order at most, so the spectrum
+  // may call one of them observable on noise alone (seen on 1 in 5 simulated
+  // drives for roll). They are held by design, not by the data.
+  if (c.navUsed())
+    for (int p : {kNavZ, kNavRoll, kNavPitch})
+      if (obs.observable[p]) {
+        obs.observable[p] = false;
+        obs.held.push_back(p);
+        obs.weak_directions.push_back(std::string(paramName(p)) + " (2D LiDAR: planar motion only, held by design)");
+      }
 
   // Final solve: data only, re-weighted, unobservable coordinates held at the prior.
   StageSetup s3;
