@@ -9,6 +9,8 @@
 #include <Eigen/Eigenvalues>
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
 #include <random>
 #include <set>
 
@@ -19,13 +21,18 @@ namespace {
 
 const std::vector<double> kHolds = {0.0, -0.35, 0.35};
 
+// Long enough for turns both ways at every gimbal hold (about 3.3 figure-
+// eights, 60 m); the simulation and both front-ends take ~4 min of CPU for
+// it. At 90 s the nav_scan time offset came out at 1.5 ms (target 1 ms).
+constexpr double DRIVE_SECONDS = 120;
+
 // One drive for every test of this file (the simulation is the slow part).
 const SimDriveResult& drive() {
   static const SimDriveResult r = [] {
     SimDriveConfig c;
     c.package_dir = ROBOBIM_SOURCE_DIR;
     c.true_mounts = std::string(ROBOBIM_SOURCE_DIR) + "/config/calibration/true_mounts_example.yaml";
-    c.duration = 50;
+    c.duration = DRIVE_SECONDS;
     c.gimbal_angles = kHolds;
     c.hold_time = 12;
     return runSimulatedCalibrationDrive(c);
@@ -87,38 +94,20 @@ TEST(FloorPlane, SaysWhyWhenThereIsNoFloor) {
   EXPECT_NE(why.find("invalid"), std::string::npos) << why;
 }
 
-// DISABLED (open, issue 7): a drive long enough for these targets (2+ min of
-// figure-eights with the VLP-32C) does not fit the test time on the shared
-// 2-core machine yet (this 50 s drive took 373 s of wall time). Last run
-// (50 s, 13.9 m driven, turns mostly one way): nav x/y error 20.8 mm and yaw
-// 0.20 deg (targets 5 mm, 0.1 deg: fail); gimbal yaw 0.032 deg, LiDAR
-// roll/pitch 0.034 deg, zero offset 0.034 deg (pass); gimbal xyz 13.5 mm,
-// time offsets 9.7 ms, wheel 0.81 %; flagged nav z/roll/pitch, gimbal pitch
-// (gauge), gimbal time offset; without the floor gimbal z flagged too (pass);
-// distance 13.9 m < 20 m (fail). Run with --gtest_also_run_disabled_tests.
-TEST(CalibrationOnSimulator, DISABLED_FrontEndsProduceAllStreams) {
+TEST(CalibrationOnSimulator, FrontEndsProduceAllStreams) {
   const SimDriveResult& d = drive();
   EXPECT_EQ(d.collisions, 0u);
-  EXPECT_GT(d.distance, 20.0);
-  EXPECT_GT(d.data.wheel.size(), 2400u);
-  EXPECT_GT(d.data.nav.size(), 480u);
-  EXPECT_GT(d.data.lidar.size(), 480u);
-  EXPECT_GT(d.data.ground.size(), 80u);
+  EXPECT_GT(d.distance, 0.4 * DRIVE_SECONDS);  // 0.5 m/s mean commanded
+  EXPECT_GT(d.data.wheel.size(), static_cast<size_t>(49 * DRIVE_SECONDS));   // 50 Hz
+  EXPECT_GT(d.data.nav.size(), static_cast<size_t>(9.5 * DRIVE_SECONDS));    // 10 Hz, none lost
+  EXPECT_GT(d.data.lidar.size(), static_cast<size_t>(9.5 * DRIVE_SECONDS));  // 10 Hz
+  EXPECT_GT(d.data.ground.size(), static_cast<size_t>(1.5 * DRIVE_SECONDS)); // one per 0.5 s, most sweeps
   EXPECT_EQ(d.stats.scans_lost, 0);
   EXPECT_EQ(d.stats.sweeps_rejected, 0);
   for (const auto& m : d.stats.messages) ADD_FAILURE() << m;
 }
 
-// DISABLED (open, issue 7): a drive long enough for these targets (2+ min of
-// figure-eights with the VLP-32C) does not fit the test time on the shared
-// 2-core machine yet (this 50 s drive took 373 s of wall time). Last run
-// (50 s, 13.9 m driven, turns mostly one way): nav x/y error 20.8 mm and yaw
-// 0.20 deg (targets 5 mm, 0.1 deg: fail); gimbal yaw 0.032 deg, LiDAR
-// roll/pitch 0.034 deg, zero offset 0.034 deg (pass); gimbal xyz 13.5 mm,
-// time offsets 9.7 ms, wheel 0.81 %; flagged nav z/roll/pitch, gimbal pitch
-// (gauge), gimbal time offset; without the floor gimbal z flagged too (pass);
-// distance 13.9 m < 20 m (fail). Run with --gtest_also_run_disabled_tests.
-TEST(CalibrationOnSimulator, DISABLED_RecoversTheTrueMounts) {
+TEST(CalibrationOnSimulator, RecoversTheTrueMounts) {
   const SimDriveResult& d = drive();
   CalibrationOptions opt;
   const CalibrationResult r = calibrate(d.data, d.geometry, d.nominal, opt);
@@ -129,6 +118,24 @@ TEST(CalibrationOnSimulator, DISABLED_RecoversTheTrueMounts) {
   EXPECT_LT(e.gimbal_yaw_deg, 0.1);
   EXPECT_LT(e.lidar_rollpitch_deg, 0.1);
   EXPECT_LT(e.gimbal_zero_deg, 0.05);
+  EXPECT_LT(e.gimbal_xyz_mm, 5.0);
+  // Time offsets: nav_scan and velodyne_points to the issue's 1 ms. The
+  // gimbal's offset is seen only while the gimbal moves (between holds, a
+  // few tenths of a second per hold on this drive): when the data call it
+  // observable its sigma is several ms, and the estimate must then agree
+  // with the truth within that sigma (an honest sigma, not the 1 ms target).
+  {
+    const Eigen::VectorXd ev = r.params.toVector(), tv = d.truth.toVector();
+    for (int k : {kTimeOffsetNavScan, kTimeOffsetLidar}) {
+      EXPECT_TRUE(r.estimates[k].observable) << paramName(k);
+      EXPECT_LT(1e3 * std::abs(ev[k] - tv[k]), 1.0) << paramName(k) << " [ms]";
+    }
+    if (r.estimates[kTimeOffsetGimbal].observable) {
+      EXPECT_LT(std::abs(ev[kTimeOffsetGimbal] - tv[kTimeOffsetGimbal]), 3 * r.estimates[kTimeOffsetGimbal].sigma)
+          << "gimbal time offset outside 3 sigma";
+    }
+  }
+  EXPECT_LT(e.wheel_pct, 0.2);
   // The perturbation was 3-4 cm / 2 degrees: the estimate moved off the URDF.
   EXPECT_GT((r.params.nav_laser.translation() - d.nominal.nav_laser.translation()).norm(), 0.02);
   // Planar motion: the 2D LiDAR's height and tilt are never observable.
@@ -146,16 +153,7 @@ TEST(CalibrationOnSimulator, DISABLED_RecoversTheTrueMounts) {
             << " %, unobservable: " << names(u) << std::endl;
 }
 
-// DISABLED (open, issue 7): a drive long enough for these targets (2+ min of
-// figure-eights with the VLP-32C) does not fit the test time on the shared
-// 2-core machine yet (this 50 s drive took 373 s of wall time). Last run
-// (50 s, 13.9 m driven, turns mostly one way): nav x/y error 20.8 mm and yaw
-// 0.20 deg (targets 5 mm, 0.1 deg: fail); gimbal yaw 0.032 deg, LiDAR
-// roll/pitch 0.034 deg, zero offset 0.034 deg (pass); gimbal xyz 13.5 mm,
-// time offsets 9.7 ms, wheel 0.81 %; flagged nav z/roll/pitch, gimbal pitch
-// (gauge), gimbal time offset; without the floor gimbal z flagged too (pass);
-// distance 13.9 m < 20 m (fail). Run with --gtest_also_run_disabled_tests.
-TEST(CalibrationOnSimulator, DISABLED_WithoutTheFloorTheGimbalHeightAndTiltAreFlagged) {
+TEST(CalibrationOnSimulator, WithoutTheFloorTheGimbalHeightAndTiltAreFlagged) {
   const SimDriveResult& d = drive();
   CalibrationOptions opt;
   opt.use_ground_plane = false;
@@ -169,4 +167,55 @@ TEST(CalibrationOnSimulator, DISABLED_WithoutTheFloorTheGimbalHeightAndTiltAreFl
   const TruthErrors e = compareWithTruth(r, d.truth, d.nominal, d.geometry, kHolds);
   EXPECT_LT(e.nav_xy_mm, 5.0);
   EXPECT_LT(e.nav_yaw_deg, 0.1);
+}
+
+// The nav-LiDAR odometry as the calibration sees it (two passes, the second
+// deskewing with the neighbouring scans' velocity and acceleration) has no
+// lag: its 1 s relative motions match the ground truth best at the true
+// stamp, not a few ms off. The one-pass odometry deskews with the previous
+// interval's velocity and matched best ~5 ms late on this drive, which the
+// calibration took for a nav_scan time offset error of 4-7 ms.
+TEST(CalibrationOnSimulator, NavOdometryHasNoLag) {
+  const SimDriveResult& d = drive();
+  ASSERT_GT(d.ground_truth.size(), 1000u);
+  const auto& g = d.ground_truth;
+  auto truthAt = [&](double t) {
+    auto it = std::lower_bound(g.begin(), g.end(), t,
+                               [](const SimDriveResult::TruthPose& p, double x) { return p.time < x; });
+    const size_t hi = std::min<size_t>(std::max<size_t>(1, it - g.begin()), g.size() - 1), lo = hi - 1;
+    const double a = (t - g[lo].time) / (g[hi].time - g[lo].time);
+    const double yaw = g[lo].yaw + a * std::remainder(g[hi].yaw - g[lo].yaw, 2 * M_PI);
+    Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+    T.translation() << g[lo].x + a * (g[hi].x - g[lo].x), g[lo].y + a * (g[hi].y - g[lo].y), 0;
+    T.linear() = Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+    return T;
+  };
+  // RMS yaw error [rad] of the 1 s relative motions of nav_laser with the
+  // odometry's stamps shifted by `shift` [s].
+  auto rmsYaw = [&](double shift, double* rms_xy) {
+    const auto& s = d.data.nav;
+    double sy = 0, sxy = 0;
+    int n = 0;
+    for (size_t i = 0; i + 10 < s.size(); i += 5) {
+      const size_t j = i + 10;
+      if (!s[j].connected) continue;
+      const double t0 = s[i].stamp - d.truth.time_offset_nav_scan - shift;
+      const double t1 = s[j].stamp - d.truth.time_offset_nav_scan - shift;
+      const Eigen::Isometry3d A = (truthAt(t0) * d.truth.nav_laser).inverse() * (truthAt(t1) * d.truth.nav_laser);
+      const Eigen::Isometry3d E = A.inverse() * (s[i].pose.inverse() * s[j].pose);
+      sy += std::pow(std::atan2(E.linear()(1, 0), E.linear()(0, 0)), 2);
+      sxy += E.translation().head<2>().squaredNorm();
+      ++n;
+    }
+    if (rms_xy) *rms_xy = std::sqrt(sxy / n);
+    return std::sqrt(sy / n);
+  };
+  double xy0 = 0;
+  const double at0 = rmsYaw(0.0, &xy0), late = rmsYaw(0.004, nullptr), early = rmsYaw(-0.004, nullptr);
+  EXPECT_LT(at0, late) << "the nav odometry lags (matches the truth better 4 ms later)";
+  EXPECT_LT(at0, early) << "the nav odometry leads";
+  EXPECT_LT(at0, 0.04 * M_PI / 180) << "1 s relative yaw error";
+  EXPECT_LT(xy0, 0.005) << "1 s relative translation error [m]";
+  std::cout << "nav odometry over 1 s: rms yaw " << at0 * 180 / M_PI << " deg (4 ms late " << late * 180 / M_PI
+            << ", 4 ms early " << early * 180 / M_PI << "), rms xy " << 1e3 * xy0 << " mm" << std::endl;
 }
