@@ -33,6 +33,13 @@
         Ceres point-to-line against a keyframe submap) to nav_msgs/Odometry /nav_lidar_odom
         with the match covariance (docs/calibration.md).</description>
     </class>
+    <class name="robobim/GimbalLidarOdometry" type="robobim::GimbalLidarOdometryNodelet"
+           base_class_type="nodelet::Nodelet">
+      <description>3D odometry of the gimbal LiDAR: deskewed sweeps (deskew/points_base) or raw
+        /velodyne_points + gimbal joint states (held or sweeping), point-to-plane against a
+        keyframe submap, to nav_msgs/Odometry /gimbal_lidar_odom with the 6x6 match covariance,
+        optional TF, diagnostics (docs/calibration.md).</description>
+    </class>
   </library>
   <library path="lib/librobobim_filtering_nodelet">
     <class name="robobim/FilterChain" type="robobim::FilterChainNodelet"

@@ -19,9 +19,16 @@ if(CATKIN_ENABLE_TESTING)
                     LIBS robobim_odometry robobim_sim)
 endif()
 
-# Nodelet robobim/NavLidarOdometry (thin: /nav_scan -> /nav_lidar_odom).
-add_library(robobim_odometry_nodelets nav_lidar_odometry_nodelet.cpp)
-target_link_libraries(robobim_odometry_nodelets robobim_odometry ${catkin_LIBRARIES})
+# Nodelets robobim/NavLidarOdometry (thin: /nav_scan -> /nav_lidar_odom) and
+# robobim/GimbalLidarOdometry (deskew/points_base or velodyne_points + joint
+# states -> /gimbal_lidar_odom).
+add_library(robobim_odometry_nodelets nav_lidar_odometry_nodelet.cpp gimbal_lidar_odometry_nodelet.cpp)
+target_link_libraries(robobim_odometry_nodelets robobim_odometry robobim_common ${catkin_LIBRARIES})
 install(TARGETS robobim_odometry_nodelets
   ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION})
+
+# scripts/bench odometry: RPE per 10 m (evo's definition) of wheel, nav-LiDAR
+# and gimbal-LiDAR odometry on the simulator core.
+robobim_add_bench(odometry ${PROJECT_SOURCE_DIR}/bench/src/bench_odometry.cpp
+                  LIBS robobim_odometry robobim_sim)

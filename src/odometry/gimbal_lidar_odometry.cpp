@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <cmath>
 #include <deque>
+#include <limits>
 #include <unordered_map>
 
 namespace robobim {
@@ -91,6 +92,39 @@ struct Submap {
 };
 
 }  // namespace
+
+size_t gimbalSweepToMountFrame(size_t n, const std::function<Eigen::Vector4f(size_t)>& point, double stamp,
+                               const std::function<bool(double, double*)>& angle_at,
+                               const std::function<Eigen::Isometry3d(double)>& mount_T_sensor,
+                               std::vector<Eigen::Vector4f>* out) {
+  out->clear();
+  out->reserve(n);
+  size_t dropped = 0;
+  float last_time = std::numeric_limits<float>::quiet_NaN();
+  bool last_ok = false;
+  Eigen::Matrix3f R = Eigen::Matrix3f::Identity();
+  Eigen::Vector3f t = Eigen::Vector3f::Zero();
+  for (size_t i = 0; i < n; ++i) {
+    const Eigen::Vector4f p = point(i);
+    if (!(p.w() == last_time)) {  // points of one firing share the transform
+      last_time = p.w();
+      double a = 0;
+      last_ok = std::isfinite(p.w()) && angle_at(stamp + static_cast<double>(p.w()), &a) && std::isfinite(a);
+      if (last_ok) {
+        const Eigen::Isometry3d T = mount_T_sensor(a);
+        R = T.linear().cast<float>();
+        t = T.translation().cast<float>();
+      }
+    }
+    if (!last_ok) {
+      ++dropped;
+      continue;
+    }
+    const Eigen::Vector3f q = R * p.head<3>() + t;
+    out->emplace_back(q.x(), q.y(), q.z(), p.w());
+  }
+  return dropped;
+}
 
 Eigen::Isometry3d expSE3(const Eigen::Matrix<double, 6, 1>& xi) {
   const Eigen::Vector3d v = xi.head<3>(), w = xi.tail<3>();

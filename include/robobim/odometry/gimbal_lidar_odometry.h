@@ -13,6 +13,8 @@
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
+#include <cstddef>
+#include <functional>
 #include <memory>
 #include <string>
 #include <vector>
@@ -68,6 +70,18 @@ class GimbalLidarOdometry {
   struct Impl;
   std::unique_ptr<Impl> impl_;
 };
+
+// A sweep taken while the gimbal moves, re-expressed in the gimbal's parent
+// frame (gimbal_base, fixed on the robot), so that process() can deskew and
+// register it like a sweep of a fixed sensor: point i (`point(i)`: x y z in
+// the sensor frame at its firing, time after `stamp`) is moved with
+// `mount_T_sensor(angle)`, the angle being `angle_at(stamp + time)` (false:
+// angle unknown, the point is dropped). Times are kept. Returns the number
+// of points dropped.
+size_t gimbalSweepToMountFrame(size_t n, const std::function<Eigen::Vector4f(size_t)>& point, double stamp,
+                               const std::function<bool(double, double*)>& angle_at,
+                               const std::function<Eigen::Isometry3d(double)>& mount_T_sensor,
+                               std::vector<Eigen::Vector4f>* out);
 
 // SE(3) exponential of a body twist (v, w) and its logarithm.
 Eigen::Isometry3d expSE3(const Eigen::Matrix<double, 6, 1>& xi);
