@@ -42,7 +42,8 @@ void usage() {
   std::cout << "Usage: bench_odometry [--scenario route|turns] [--world FILE] [--true-mounts FILE|\"\"] [--seed N] [--no-noise]\n"
                "                      [--gimbal hold|sweep] [--angle DEG] [--speed M_S] [--duration S]\n"
                "                      [--no-velodyne] [--threads N]\n"
-               "  gimbal-LiDAR odometry options: [--voxel M] [--map-voxel M] [--keyframes N] [--iterations N] [--no-deskew]\n";
+               "  gimbal-LiDAR odometry options: [--voxel M] [--map-voxel M] [--keyframes N] [--iterations N] [--no-deskew]\n"
+               "                                 [--kf-distance M] [--kf-angle RAD] [--huber M] [--min-corr M] [--max-range M]\n";
 }
 
 double deg(double r) { return r * 180.0 / M_PI; }
@@ -197,6 +198,11 @@ int main(int argc, char** argv) {
     else if (a == "--keyframes") go.submap_keyframes = std::stoi(next());
     else if (a == "--iterations") go.max_iterations = std::stoi(next());
     else if (a == "--no-deskew") go.deskew = false;
+    else if (a == "--kf-distance") go.keyframe_distance = std::stod(next());
+    else if (a == "--kf-angle") go.keyframe_angle = std::stod(next());
+    else if (a == "--huber") go.huber = std::stod(next());
+    else if (a == "--min-corr") go.min_correspondence = std::stod(next());
+    else if (a == "--max-range") go.max_range = std::stod(next());
     else if (a == "-h" || a == "--help") {
       usage();
       return 0;

@@ -30,14 +30,21 @@ struct Cloud3 {
 };
 using KdTree3 = nanoflann::KDTreeSingleIndexAdaptor<nanoflann::L2_Simple_Adaptor<double, Cloud3>, Cloud3, 3>;
 
-std::vector<Eigen::Vector3d> voxelFilter(const std::vector<Eigen::Vector3d>& in, double voxel) {
+// One point per voxel: the centroid (mean = true; off the surface where a
+// voxel holds an edge or two surfaces) or the measured point nearest to it
+// (always on a surface).
+std::vector<Eigen::Vector3d> voxelFilter(const std::vector<Eigen::Vector3d>& in, double voxel, bool mean = true) {
   struct Acc {
     Eigen::Vector3d sum = Eigen::Vector3d::Zero();
     int n = 0;
+    int best = -1;
+    double best_d2 = 0;
   };
   std::unordered_map<uint64_t, Acc> cells;
   cells.reserve(in.size());
-  for (const auto& p : in) {
+  std::vector<Acc*> cell_of(in.size());
+  for (size_t i = 0; i < in.size(); ++i) {
+    const Eigen::Vector3d& p = in[i];
     const int64_t ix = static_cast<int64_t>(std::floor(p.x() / voxel));
     const int64_t iy = static_cast<int64_t>(std::floor(p.y() / voxel));
     const int64_t iz = static_cast<int64_t>(std::floor(p.z() / voxel));
@@ -46,10 +53,20 @@ std::vector<Eigen::Vector3d> voxelFilter(const std::vector<Eigen::Vector3d>& in,
     Acc& a = cells[key];
     a.sum += p;
     ++a.n;
+    cell_of[i] = &a;
   }
   std::vector<Eigen::Vector3d> out;
   out.reserve(cells.size());
-  for (const auto& kv : cells) out.push_back(kv.second.sum / kv.second.n);
+  if (mean) {
+    for (const auto& kv : cells) out.push_back(kv.second.sum / kv.second.n);
+  } else {
+    for (size_t i = 0; i < in.size(); ++i) {
+      Acc& a = *cell_of[i];
+      const double d2 = (in[i] - a.sum / a.n).squaredNorm();
+      if (a.best < 0 || d2 < a.best_d2) a.best = static_cast<int>(i), a.best_d2 = d2;
+    }
+    for (const auto& kv : cells) out.push_back(in[kv.second.best]);
+  }
   std::sort(out.begin(), out.end(), [](const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
     return a.x() < b.x() || (a.x() == b.x() && (a.y() < b.y() || (a.y() == b.y() && a.z() < b.z())));
   });
@@ -59,6 +76,10 @@ std::vector<Eigen::Vector3d> voxelFilter(const std::vector<Eigen::Vector3d>& in,
 struct Submap {
   Cloud3 cloud;
   std::vector<Eigen::Vector3d> normals;
+  // The mean of each point's neighbourhood: the point of its local plane
+  // (less noisy than the point, and not biased toward the query by the
+  // nearest-neighbour choice).
+  std::vector<Eigen::Vector3d> centers;
   std::vector<bool> has_normal;
   std::unique_ptr<KdTree3> tree;
 
@@ -67,6 +88,7 @@ struct Submap {
     tree = std::make_unique<KdTree3>(3, cloud, nanoflann::KDTreeSingleIndexAdaptorParams(10));
     tree->buildIndex();
     normals.assign(cloud.pts.size(), Eigen::Vector3d::Zero());
+    centers = cloud.pts;
     has_normal.assign(cloud.pts.size(), false);
     const size_t k = 10;
     std::vector<uint32_t> idx(k);
@@ -86,6 +108,7 @@ struct Submap {
       const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(C);
       if (es.eigenvalues()[0] > 0.1 * es.eigenvalues()[1]) continue;  // not a plane
       normals[i] = es.eigenvectors().col(0);
+      centers[i] = mean;
       has_normal[i] = true;
     }
   }
@@ -260,8 +283,11 @@ GimbalOdometryResult GimbalLidarOdometry::process(double stamp, const std::vecto
       if (static_cast<int>(src.size()) < o.min_points) break;
     }
     for (it = 0; it < o.max_iterations; ++it) {
-      const double gate = std::max(o.min_correspondence,
-                                   o.max_correspondence * (1.0 - static_cast<double>(it) / 5.0));
+      // The gate shrinks over the first iterations; the second pass starts
+      // from the first one's result (a few mm off at most) at the small gate.
+      const double gate = pass > 0 ? o.min_correspondence
+                                   : std::max(o.min_correspondence,
+                                              o.max_correspondence * (1.0 - static_cast<double>(it) / 5.0));
       H.setZero();
       Eigen::Matrix<double, 6, 1> g = Eigen::Matrix<double, 6, 1>::Zero();
       wsum = wr2 = r2sum = 0;
@@ -272,7 +298,7 @@ GimbalOdometryResult GimbalLidarOdometry::process(double stamp, const std::vecto
         if (m.submap.tree->knnSearch(q.data(), 1, idx.data(), d2.data()) < 1) continue;
         if (d2[0] > gate * gate || !m.submap.has_normal[idx[0]]) continue;
         const Eigen::Vector3d& n = m.submap.normals[idx[0]];
-        const double r = n.dot(q - m.submap.cloud.pts[idx[0]]);
+        const double r = n.dot(q - m.submap.centers[idx[0]]);
         const double w = std::abs(r) <= o.huber ? 1.0 : o.huber / std::abs(r);
         Eigen::Matrix<double, 1, 6> J;
         const Eigen::RowVector3d nR = n.transpose() * R;
@@ -289,7 +315,9 @@ GimbalOdometryResult GimbalLidarOdometry::process(double stamp, const std::vecto
       const Eigen::Matrix<double, 6, 1> delta = -H.ldlt().solve(g);
       if (!delta.allFinite()) break;
       T = T * expSE3(delta);
-      if (it >= 2 && delta.head<3>().norm() < 1e-6 && delta.tail<3>().norm() < 1e-7) break;
+      if ((pass > 0 || it >= 5) && delta.head<3>().norm() < o.converged_translation &&
+          delta.tail<3>().norm() < o.converged_rotation)
+        break;
     }
   }
   res.iterations = it + 1;

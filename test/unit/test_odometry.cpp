@@ -37,13 +37,16 @@ struct Recording {
   PoseBuffer truth{0.05, 1 << 16};  // base_link in world
   std::vector<sim::NavScan> scans;
   std::vector<sim::VelodyneCloud> clouds;
+  std::vector<double> wheel_t;                 // true times of /wheel_odom
+  std::vector<Eigen::Isometry3d> wheel_pose;   // base_link in odom
   Eigen::Isometry3d nav_mount, lidar_mount;  // true mounts in base_link (gimbal at 0)
 };
 
 // Figure-eight-ish: left and right arcs with speed changes.
-Recording drive(double seconds, bool velodyne) {
+Recording drive(double seconds, bool velodyne, const std::string& true_mounts = "") {
   sim::SimConfig c;
   c.world = bayWorld();
+  c.true_mounts = true_mounts;
   c.setDefaults(ROBOBIM_SOURCE_DIR);
   c.velodyne = velodyne;
   c.imu = false;
@@ -57,6 +60,13 @@ Recording drive(double seconds, bool velodyne) {
   out.ground_truth = [&r](const sim::GroundTruthSample& s) { r.truth.add(s.time, s.pose.isometry()); };
   out.nav_scan = [&r](const sim::NavScan& s) { r.scans.push_back(s); };
   out.velodyne = [&r](const sim::VelodyneCloud& cl) { r.clouds.push_back(cl); };
+  out.wheel_odom = [&r](const sim::WheelOdomSample& s) {
+    Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+    T.linear() = Eigen::AngleAxisd(s.pose.yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+    T.translation() = Eigen::Vector3d(s.pose.x, s.pose.y, 0);
+    r.wheel_t.push_back(s.true_time);
+    r.wheel_pose.push_back(T);
+  };
   sim.setOutputs(out);
   r.nav_mount = sim.trueModel().linkPose("nav_laser");
   r.lidar_mount = sim.trueModel().linkPose("velodyne", 0.0);
@@ -129,7 +139,61 @@ Rpe relativeError(const std::vector<double>& t, const std::vector<Eigen::Isometr
   return e;
 }
 
+// Mean translational relative pose error [% of delta] as evo_rpe --delta
+// DELTA --delta_unit m --all_pairs computes it: every pose paired with the
+// one `delta` metres further along the true path (tolerance 10 %).
+double rpePercent(const std::vector<double>& t, const std::vector<Eigen::Isometry3d>& est_all, const Recording& r,
+                  const Eigen::Isometry3d& mount, double delta, int* pairs) {
+  std::vector<Eigen::Isometry3d> truth, est;
+  for (size_t k = 0; k < t.size(); ++k) {
+    Eigen::Isometry3d b;
+    if (r.truth.lookup(t[k], &b) != InterpStatus::Ok) continue;
+    truth.push_back(b * mount);
+    est.push_back(est_all[k]);
+  }
+  std::vector<double> dist(truth.size(), 0.0);
+  for (size_t i = 1; i < truth.size(); ++i)
+    dist[i] = dist[i - 1] + (truth[i].translation() - truth[i - 1].translation()).norm();
+  double sum = 0;
+  *pairs = 0;
+  size_t j = 0;
+  for (size_t i = 0; i + 1 < truth.size(); ++i) {
+    j = std::max(j, i + 1);
+    while (j + 1 < truth.size() && dist[j + 1] - dist[i] <= delta) ++j;
+    if (std::abs(dist[j] - dist[i] - delta) > 0.1 * delta) continue;
+    const Eigen::Isometry3d e = (truth[i].inverse() * truth[j]).inverse() * (est[i].inverse() * est[j]);
+    sum += 100.0 * e.translation().norm() / delta;
+    ++*pairs;
+  }
+  return *pairs > 0 ? sum / *pairs : 1e9;
+}
+
 }  // namespace
+
+// The issue's requirement: the 2D LiDAR odometry beats raw wheel odometry.
+// Wheel radii and track off by ~1 % (the example true mounts: uncalibrated
+// wheels), sensor noise on; RPE per 4 m (the drive is ~9 m) as evo does it.
+TEST(NavLidarOdometry, BeatsRawWheelOdometry) {
+  const Recording r = drive(20.0, false, std::string(ROBOBIM_SOURCE_DIR) + "/config/calibration/true_mounts_example.yaml");
+  NavLidarOdometry odo;
+  std::vector<double> t;
+  std::vector<Eigen::Isometry3d> est;
+  for (const auto& s : r.scans) {
+    const NavOdometryResult res = odo.process(toScan(s));
+    EXPECT_TRUE(res.ok) << res.message;
+    t.push_back(s.true_time);
+    est.push_back(planar(res.pose));
+  }
+  int nav_pairs = 0, wheel_pairs = 0;
+  const double nav = rpePercent(t, est, r, r.nav_mount, 4.0, &nav_pairs);
+  const double wheel = rpePercent(r.wheel_t, r.wheel_pose, r, Eigen::Isometry3d::Identity(), 4.0, &wheel_pairs);
+  std::cout << "RPE per 4 m: nav-LiDAR " << nav << " % (" << nav_pairs << " pairs), wheel " << wheel << " % ("
+            << wheel_pairs << " pairs)" << std::endl;
+  ASSERT_GT(nav_pairs, 20);
+  ASSERT_GT(wheel_pairs, 100);
+  EXPECT_LT(nav, wheel);
+  EXPECT_LT(nav, 0.5 * wheel) << "the 2D odometry should be clearly better, not just tied";
+}
 
 TEST(NavLidarOdometry, TracksTheSimulatedDrive) {
   const Recording r = drive(16.0, false);
@@ -251,13 +315,15 @@ TEST(NavLidarOdometry, RejectsStaleAndEmptyScansWithoutLosingState) {
   EXPECT_LT((c.pose.head<2>() - last.pose.head<2>()).norm(), 0.2);
 }
 
-// DISABLED (open, issue 7): on this drive the gimbal-LiDAR odometry's error
-// grows with the yaw rate even noise-free (about 1 degree and 2-4 cm over 1 m
-// while turning at 0.25 rad/s, deskew on); the targets below are the ones it
-// has to meet. Run with --gtest_also_run_disabled_tests.
+// DISABLED (open, issue 7): the gimbal-LiDAR odometry's targets on this
+// drive. Measured (noise on, deskew on) after the Huber 0.05 -> 0.01 m, gate
+// 0.25 -> 0.1 m, submap 0.15 -> 0.2 m and plane-centre changes: worst over
+// 1 m 7.6 mm (passes), 0.25 deg (target 0.2: fails), whole run 9.9 mm over
+// 3 m (passes); it was about 1 deg and 2-4 cm over 1 m before. Run with
+// --gtest_also_run_disabled_tests.
 TEST(GimbalLidarOdometry, DISABLED_TracksSweepsWithTheGimbalHeld) {
-  const Recording r = drive(5.0, true);
-  ASSERT_GT(r.clouds.size(), 40u);
+  const Recording r = drive(8.0, true);
+  ASSERT_GT(r.clouds.size(), 70u);
   for (bool deskew : {true, false}) {
     GimbalOdometryOptions o;
     o.deskew = deskew;
@@ -274,6 +340,8 @@ TEST(GimbalLidarOdometry, DISABLED_TracksSweepsWithTheGimbalHeld) {
       est.push_back(res.pose);
     }
     const Rpe e = relativeError(t, est, r, r.lidar_mount);
+    std::cout << "gimbal-LiDAR odometry, deskew " << deskew << ": worst over 1 m " << 1e3 * e.trans << " mm, "
+              << e.rot * 180 / M_PI << " deg; whole run " << 1e3 * e.final_trans << " mm" << std::endl;
     if (deskew) {
       EXPECT_GT(e.path, 2.0);
       EXPECT_LT(e.trans, 0.01);

@@ -26,12 +26,16 @@ struct GimbalOdometryOptions {
   double min_range = 1.0;            // [m] nearer returns dropped (robot body, arm)
   double max_range = 60.0;           // [m]
   double voxel = 0.3;                // [m] registration downsampling of a sweep
-  double map_voxel = 0.15;           // [m] submap resolution
+  double map_voxel = 0.2;            // [m] submap resolution (coarser averages the range noise:
+                                     // 0.15 -> 0.2 took the tilt error over 1 s from 0.13 to 0.04 deg)
   bool deskew = true;                // constant-velocity deskew to the stamp
   int max_iterations = 20;
   double max_correspondence = 1.0;   // [m] first iteration, shrinks to `min_correspondence`
-  double min_correspondence = 0.25;  // [m]
-  double huber = 0.05;               // [m]
+  double min_correspondence = 0.1;   // [m]
+  double huber = 0.01;               // [m] (0.05 let edge voxels bias roll/pitch by ~0.4 deg/s)
+  // Stop iterating once an update is below these (and the gate has shrunk).
+  double converged_translation = 1e-5;  // [m]
+  double converged_rotation = 1e-6;     // [rad]
   int submap_keyframes = 10;
   double keyframe_distance = 0.4;    // [m]
   double keyframe_angle = 0.12;      // [rad]
