@@ -27,6 +27,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <ctime>
 #include <functional>
 #include <iostream>
 #include <map>
@@ -203,6 +204,11 @@ int main(int argc, char** argv) {
     else if (a == "--huber") go.huber = std::stod(next());
     else if (a == "--min-corr") go.min_correspondence = std::stod(next());
     else if (a == "--max-range") go.max_range = std::stod(next());
+    else if (a == "--deskew-bin") go.deskew_time_bin = std::stod(next());
+    else if (a == "--converged") {
+      go.converged_translation = std::stod(next());
+      go.converged_rotation = 0.1 * go.converged_translation;
+    }
     else if (a == "-h" || a == "--help") {
       usage();
       return 0;
@@ -287,7 +293,16 @@ int main(int argc, char** argv) {
   sim::Pose2D truth_pose;
   bool have_truth = false;
   sim::SimOutputs o;
-  using clock = std::chrono::steady_clock;
+  // Runtime per scan / sweep: CPU time of this thread (the simulator's
+  // ray-casting pool is idle meanwhile); a loaded machine's wall clock is 2x noisy.
+  struct clock {
+    static double now() {
+      timespec ts;
+      clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+      return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
+    }
+  };
+  auto cpu_ms = [](double t0) { return 1e3 * (clock::now() - t0); };
   o.ground_truth = [&](const sim::GroundTruthSample& s) {
     truth_pose = s.pose;
     have_truth = true;
@@ -314,13 +329,14 @@ int main(int argc, char** argv) {
     l.ranges = s.ranges;
     const auto t0 = clock::now();
     const odometry::NavOdometryResult r = nav_odo.process(l);
-    nav.ms.push_back(1e3 * std::chrono::duration<double>(clock::now() - t0).count());
+    nav.ms.push_back(cpu_ms(t0));
     if (!r.ok && nav.failed++ == 0) nav.first_failure = num(s.stamp) + " s: " + r.message;
     nav.t.push_back(s.true_time);
     nav.est.push_back(planar(r.pose.x(), r.pose.y(), r.pose.z()));
   };
   std::vector<Eigen::Vector4f> pts;
-  std::vector<std::pair<double, double>> lidar_prof;  // (ms, points)
+  double prof_deskew = 0, prof_register = 0, prof_submap = 0, prof_iter = 0;
+  int prof_n = 0, prof_kf = 0;
   o.velodyne = [&](const sim::VelodyneCloud& cl) {
     const auto t0 = clock::now();
     pts.clear();
@@ -337,7 +353,13 @@ int main(int argc, char** argv) {
       sensorInMount, &pts);
     }
     const odometry::GimbalOdometryResult r = lidar_odo.process(cl.stamp, pts);
-    lidar.ms.push_back(1e3 * std::chrono::duration<double>(clock::now() - t0).count());
+    prof_deskew += r.ms_deskew;
+    prof_register += r.ms_register;
+    prof_submap += r.ms_submap;
+    prof_iter += r.total_iterations;
+    prof_kf += r.keyframe ? 1 : 0;
+    ++prof_n;
+    lidar.ms.push_back(cpu_ms(t0));
     if (!r.ok && lidar.failed++ == 0) lidar.first_failure = num(cl.stamp) + " s: " + r.message;
     lidar.t.push_back(cl.true_time);
     lidar.est.push_back(r.pose);
@@ -357,7 +379,7 @@ int main(int argc, char** argv) {
   std::unique_ptr<sim::RouteFollower> follower;
   if (!route.empty()) follower = std::make_unique<sim::RouteFollower>(route, rp);
 
-  const auto wall0 = clock::now();
+  const auto wall0 = std::chrono::steady_clock::now();
   const double t0 = sim.time();
   bool done = false;
   while (sim.time() < t0 + duration && !done) {
@@ -381,7 +403,7 @@ int main(int argc, char** argv) {
   // Let the last scans and sweeps arrive with the robot stopped.
   sim.commandVelocity(0, 0);
   sim.runUntil(sim.time() + 0.3);
-  const double wall = std::chrono::duration<double>(clock::now() - wall0).count();
+  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
 
   const double delta = 10.0, interval = 1.0;
   std::map<std::string, Score> sc;
@@ -410,8 +432,13 @@ int main(int argc, char** argv) {
                 s.step_deg.mean, s.step_rp_deg.mean, s.runtime_ms.median, s.runtime_ms.max, tr->failed);
     if (tr->failed) std::printf("  %s first failure: %s\n", tr->name.c_str(), tr->first_failure.c_str());
   }
+  if (velodyne && prof_n > 0)
+    std::printf("gimbal-LiDAR odometry per sweep (mean): deskew+downsampling %.2f ms, registration %.2f ms "
+                "(%.1f iterations over both passes), submap rebuild %.2f ms (keyframe on %.0f %% of sweeps)\n",
+                prof_deskew / prof_n, prof_register / prof_n, prof_iter / prof_n, prof_submap / prof_n,
+                100.0 * prof_kf / prof_n);
   std::printf("(RPE: mean over pairs 10 m apart; 1 s: mean error of the relative motion over 1 s; "
-              "ms: median runtime per scan / sweep, one thread)\n");
+              "ms: median CPU time per scan / sweep, one thread)\n");
 
   std::ostringstream j;
   j << "{\"scenario\": \"" << scenario << "\", \"world\": \"" << sim.world().name << "\", \"noise\": "
@@ -433,6 +460,10 @@ int main(int argc, char** argv) {
       j << ", \"" << p << "_ms\": " << num(s.runtime_ms.median) << ", \"" << p << "_ms_mean\": "
         << num(s.runtime_ms.mean) << ", \"" << p << "_ms_max\": " << num(s.runtime_ms.max);
   }
+  if (velodyne && prof_n > 0)
+    j << ", \"gimbal_lidar_ms_deskew\": " << num(prof_deskew / prof_n) << ", \"gimbal_lidar_ms_register\": "
+      << num(prof_register / prof_n) << ", \"gimbal_lidar_ms_submap\": " << num(prof_submap / prof_n)
+      << ", \"gimbal_lidar_iterations\": " << num(prof_iter / prof_n);
   j << "}";
   std::cout << j.str() << std::endl;
   return 0;

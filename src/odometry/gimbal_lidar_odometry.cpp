@@ -6,6 +6,7 @@
 #include <Eigen/Eigenvalues>
 
 #include <algorithm>
+#include <ctime>
 #include <cmath>
 #include <deque>
 #include <limits>
@@ -34,42 +35,39 @@ using KdTree3 = nanoflann::KDTreeSingleIndexAdaptor<nanoflann::L2_Simple_Adaptor
 // voxel holds an edge or two surfaces) or the measured point nearest to it
 // (always on a surface).
 std::vector<Eigen::Vector3d> voxelFilter(const std::vector<Eigen::Vector3d>& in, double voxel, bool mean = true) {
-  struct Acc {
-    Eigen::Vector3d sum = Eigen::Vector3d::Zero();
-    int n = 0;
-    int best = -1;
-    double best_d2 = 0;
-  };
-  std::unordered_map<uint64_t, Acc> cells;
-  cells.reserve(in.size());
-  std::vector<Acc*> cell_of(in.size());
+  // Sort (cell key, index) pairs instead of a hash map of cells: no
+  // allocation per cell, ~2x faster on a 57k-point sweep.
+  std::vector<std::pair<uint64_t, uint32_t>> keyed;
+  keyed.reserve(in.size());
+  const double inv = 1.0 / voxel;
   for (size_t i = 0; i < in.size(); ++i) {
     const Eigen::Vector3d& p = in[i];
-    const int64_t ix = static_cast<int64_t>(std::floor(p.x() / voxel));
-    const int64_t iy = static_cast<int64_t>(std::floor(p.y() / voxel));
-    const int64_t iz = static_cast<int64_t>(std::floor(p.z() / voxel));
-    const uint64_t key = (static_cast<uint64_t>(ix) * 73856093u) ^ (static_cast<uint64_t>(iy) * 19349669u) ^
-                         (static_cast<uint64_t>(iz) * 83492791u);
-    Acc& a = cells[key];
-    a.sum += p;
-    ++a.n;
-    cell_of[i] = &a;
+    // 21 bits per axis (+-1e6 cells): beyond that the key wraps, harmless
+    // (two far-apart cells merge only if 2e6 voxels apart on every axis).
+    const uint64_t ix = static_cast<uint64_t>(static_cast<int64_t>(std::floor(p.x() * inv)) + (1 << 20)) & 0x1FFFFF;
+    const uint64_t iy = static_cast<uint64_t>(static_cast<int64_t>(std::floor(p.y() * inv)) + (1 << 20)) & 0x1FFFFF;
+    const uint64_t iz = static_cast<uint64_t>(static_cast<int64_t>(std::floor(p.z() * inv)) + (1 << 20)) & 0x1FFFFF;
+    keyed.emplace_back((ix << 42) | (iy << 21) | iz, static_cast<uint32_t>(i));
   }
+  std::sort(keyed.begin(), keyed.end());
   std::vector<Eigen::Vector3d> out;
-  out.reserve(cells.size());
-  if (mean) {
-    for (const auto& kv : cells) out.push_back(kv.second.sum / kv.second.n);
-  } else {
-    for (size_t i = 0; i < in.size(); ++i) {
-      Acc& a = *cell_of[i];
-      const double d2 = (in[i] - a.sum / a.n).squaredNorm();
-      if (a.best < 0 || d2 < a.best_d2) a.best = static_cast<int>(i), a.best_d2 = d2;
+  out.reserve(keyed.size() / 2 + 1);
+  for (size_t a = 0; a < keyed.size();) {
+    size_t b = a;
+    Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+    while (b < keyed.size() && keyed[b].first == keyed[a].first) sum += in[keyed[b++].second];
+    const Eigen::Vector3d c = sum / static_cast<double>(b - a);
+    if (mean) {
+      out.push_back(c);
+    } else {
+      // The measured point nearest the centroid (always on a surface).
+      size_t best = a;
+      for (size_t k = a + 1; k < b; ++k)
+        if ((in[keyed[k].second] - c).squaredNorm() < (in[keyed[best].second] - c).squaredNorm()) best = k;
+      out.push_back(in[keyed[best].second]);
     }
-    for (const auto& kv : cells) out.push_back(in[kv.second.best]);
+    a = b;
   }
-  std::sort(out.begin(), out.end(), [](const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
-    return a.x() < b.x() || (a.x() == b.x() && (a.y() < b.y() || (a.y() == b.y() && a.z() < b.z())));
-  });
   return out;
 }
 
@@ -234,19 +232,54 @@ GimbalOdometryResult GimbalLidarOdometry::process(double stamp, const std::vecto
   if (dt > 0.5) m.velocity.setZero();
   // Deskew every point in range to the stamp (the sweep's first firing).
   const double lo2 = o.min_range * o.min_range, hi2 = o.max_range * o.max_range;
+  // Profile in CPU time of this thread (a loaded machine preempts the
+  // wall clock by 2x; this is what the work costs).
+  struct Clock {
+    static double now() {
+      timespec ts;
+      clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+      return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
+    }
+  };
+  auto since = [](double t0) { return 1e3 * (Clock::now() - t0); };
+  std::vector<int> bin_of;            // deskew cache: bin -> slot in bin_T (-1: not computed)
+  std::vector<Eigen::Isometry3d> bin_T;
   auto deskew = [&](const Eigen::Matrix<double, 6, 1>& v) {
+    const auto t0 = Clock::now();
     m.deskewed.clear();
     m.deskewed.reserve(points.size());
+    const bool binned = o.deskew_time_bin > 0;
+    bin_of.clear();
+    bin_T.clear();
     for (const auto& p : points) {
       const Eigen::Vector3d q(p.x(), p.y(), p.z());
       const double r2 = q.squaredNorm();
       if (!q.allFinite() || r2 < lo2 || r2 > hi2) continue;
-      if (o.deskew && p.w() > 0 && m.initialized)
-        m.deskewed.push_back(expSE3(v * static_cast<double>(p.w())) * q);
-      else
+      if (o.deskew && p.w() > 0 && m.initialized && std::isfinite(p.w())) {
+        if (!binned) {
+          m.deskewed.push_back(expSE3(v * static_cast<double>(p.w())) * q);
+          continue;
+        }
+        const size_t b = static_cast<size_t>(std::lround(static_cast<double>(p.w()) / o.deskew_time_bin));
+        if (b >= bin_of.size()) {
+          if (b > 1000000) {  // a time field far off the sweep: exact
+            m.deskewed.push_back(expSE3(v * static_cast<double>(p.w())) * q);
+            continue;
+          }
+          bin_of.resize(b + 1, -1);
+        }
+        if (bin_of[b] < 0) {
+          bin_of[b] = static_cast<int>(bin_T.size());
+          bin_T.push_back(expSE3(v * (static_cast<double>(b) * o.deskew_time_bin)));
+        }
+        m.deskewed.push_back(bin_T[bin_of[b]] * q);
+      } else {
         m.deskewed.push_back(q);
+      }
     }
-    return voxelFilter(m.deskewed, o.voxel);
+    std::vector<Eigen::Vector3d> out = voxelFilter(m.deskewed, o.voxel);
+    res.ms_deskew += since(t0);
+    return out;
   };
   std::vector<Eigen::Vector3d> src = deskew(m.velocity);
   res.points = static_cast<int>(src.size());
@@ -258,8 +291,10 @@ GimbalOdometryResult GimbalLidarOdometry::process(double stamp, const std::vecto
   if (!m.initialized) {
     m.initialized = true;
     m.last_stamp = stamp;
+    const auto t0 = Clock::now();
     m.keyframes.push_back({m.pose, voxelFilter(m.deskewed, o.map_voxel)});
     m.rebuild();
+    res.ms_submap = since(t0);
     res.ok = true;
     res.keyframe = true;
     res.pose = m.pose;
@@ -277,12 +312,15 @@ GimbalOdometryResult GimbalLidarOdometry::process(double stamp, const std::vecto
   // first registration the sweep is deskewed again with the velocity over
   // the interval ending at this sweep, and registered once more.
   const bool two_pass = o.deskew;
+  double ms_register = 0;
   for (int pass = 0; pass < (two_pass ? 2 : 1); ++pass) {
     if (pass > 0) {
       src = deskew(logSE3(m.pose.inverse() * T) / dt);
       if (static_cast<int>(src.size()) < o.min_points) break;
     }
+    const auto t_reg = Clock::now();
     for (it = 0; it < o.max_iterations; ++it) {
+      ++res.total_iterations;
       // The gate shrinks over the first iterations; the second pass starts
       // from the first one's result (a few mm off at most) at the small gate.
       const double gate = pass > 0 ? o.min_correspondence
@@ -319,7 +357,9 @@ GimbalOdometryResult GimbalLidarOdometry::process(double stamp, const std::vecto
           delta.tail<3>().norm() < o.converged_rotation)
         break;
     }
+    ms_register += since(t_reg);
   }
+  res.ms_register = ms_register;
   res.iterations = it + 1;
   res.inlier_ratio = static_cast<double>(inliers) / static_cast<double>(src.size());
   res.rms = inliers > 0 ? std::sqrt(r2sum / inliers) : 0;
@@ -347,9 +387,11 @@ GimbalOdometryResult GimbalLidarOdometry::process(double stamp, const std::vecto
   const Eigen::Isometry3d from_kf = m.keyframes.back().pose.inverse() * T;
   if (from_kf.translation().norm() > o.keyframe_distance ||
       Eigen::AngleAxisd(from_kf.linear()).angle() > o.keyframe_angle) {
+    const auto t0 = Clock::now();
     m.keyframes.push_back({T, voxelFilter(m.deskewed, o.map_voxel)});
     while (static_cast<int>(m.keyframes.size()) > o.submap_keyframes) m.keyframes.pop_front();
     m.rebuild();
+    res.ms_submap = since(t0);
     res.keyframe = true;
   }
   return res;

@@ -34,8 +34,11 @@ struct GimbalOdometryOptions {
   double min_correspondence = 0.1;   // [m]
   double huber = 0.01;               // [m] (0.05 let edge voxels bias roll/pitch by ~0.4 deg/s)
   // Stop iterating once an update is below these (and the gate has shrunk).
-  double converged_translation = 1e-5;  // [m]
-  double converged_rotation = 1e-6;     // [rad]
+  double converged_translation = 1e-4;  // [m] (1e-5/1e-6: 18 iterations, 1e-4/1e-5: 13, same accuracy)
+  double converged_rotation = 1e-5;     // [rad]
+  // Deskew transforms are computed once per time bin of this width (and the
+  // point moved with its bin's): 20 us = 0.01 mm and 0.03 mm at 10 m at 1 m/s, 0.5 rad/s.
+  double deskew_time_bin = 20e-6;       // [s] 0: exact per point
   int submap_keyframes = 10;
   double keyframe_distance = 0.4;    // [m]
   double keyframe_angle = 0.12;      // [rad]
@@ -52,8 +55,11 @@ struct GimbalOdometryResult {
   int points = 0;
   double inlier_ratio = 0;
   double rms = 0;
-  int iterations = 0;
+  int iterations = 0;                // of the last pass
+  int total_iterations = 0;          // of both passes
   bool keyframe = false;
+  // Where the time went [ms]: deskew + downsampling, registration, submap rebuild.
+  double ms_deskew = 0, ms_register = 0, ms_submap = 0;
 };
 
 class GimbalLidarOdometry {
