@@ -361,3 +361,50 @@ TEST(GimbalLidarOdometry, Se3ExpLogRoundTrip) {
   xi.tail<3>() *= 1e-10;
   EXPECT_LT((logSE3(expSE3(xi)) - xi).norm(), 1e-12);
 }
+
+TEST(GimbalLidarOdometry, SweepToMountFrameUsesTheAngleAtEachPointsTime) {
+  // The sensor turns about the mount's y axis at 0.5 rad/s, 0.1 m above its
+  // origin; points fixed in the mount frame, seen from the moving sensor,
+  // must come back where they are. Angles after 0.08 s are unknown.
+  auto mount_T_sensor = [](double a) {
+    Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+    T.linear() = Eigen::AngleAxisd(a, Eigen::Vector3d::UnitY()).toRotationMatrix();
+    T.translation() = Eigen::Vector3d(0.05, 0, 0.1);
+    return T;
+  };
+  const double stamp = 100.0;
+  auto angle_at = [&](double t, double* a) {
+    if (t - stamp > 0.08) return false;
+    *a = 0.5 * (t - stamp) - 0.2;
+    return true;
+  };
+  std::vector<Eigen::Vector3d> truth;
+  std::vector<Eigen::Vector4f> raw;
+  for (int i = 0; i < 1000; ++i) {
+    const double t = 1e-4 * i;
+    const Eigen::Vector3d P(3.0 + std::sin(i), 2.0 * std::cos(0.3 * i), 0.5 * std::sin(0.7 * i));
+    double a = 0;
+    angle_at(stamp + t, &a);
+    const Eigen::Vector3d q = mount_T_sensor(a).inverse() * P;
+    truth.push_back(P);
+    raw.emplace_back(static_cast<float>(q.x()), static_cast<float>(q.y()), static_cast<float>(q.z()),
+                     static_cast<float>(t));
+  }
+  std::vector<Eigen::Vector4f> out;
+  const size_t dropped = gimbalSweepToMountFrame(
+      raw.size(), [&](size_t i) { return raw[i]; }, stamp, angle_at, mount_T_sensor, &out);
+  // Times 0.0801 .. 0.0999 s have no angle.
+  EXPECT_EQ(dropped, 199u);
+  ASSERT_EQ(out.size(), 801u);
+  double worst = 0;
+  for (size_t i = 0; i < out.size(); ++i) {
+    worst = std::max(worst, (out[i].head<3>().cast<double>() - truth[i]).norm());
+    EXPECT_FLOAT_EQ(out[i].w(), raw[i].w());
+  }
+  EXPECT_LT(worst, 1e-5);
+  // Without the per-point angle (all at the stamp's) the same points are off by centimetres.
+  double at_stamp = 0;
+  for (size_t i = 0; i < out.size(); ++i)
+    at_stamp = std::max(at_stamp, (mount_T_sensor(-0.2) * raw[i].head<3>().cast<double>() - truth[i]).norm());
+  EXPECT_GT(at_stamp, 0.05);
+}
