@@ -87,6 +87,7 @@ struct Score {
   Stats runtime_ms;
   double path = 0;
   int poses = 0;
+  double worst_1s_at = 0;  // [s after the first pose] start of the worst 1 s interval
 };
 
 // Roll/pitch part of a small rotation error: the tilt of its z axis.
@@ -137,6 +138,8 @@ Score score(const Track& tr, const PoseBuffer& truth_buf, double delta, double i
     while (k < truth.size() && t[k] - t[i] < interval - 1e-6) ++k;
     if (k >= truth.size()) break;
     const Eigen::Isometry3d E = err(i, k);
+    if (mm.empty() || 1e3 * E.translation().norm() > *std::max_element(mm.begin(), mm.end()))
+      sc.worst_1s_at = t[i] - t.front();
     mm.push_back(1e3 * E.translation().norm());
     sdeg.push_back(deg(Eigen::AngleAxisd(E.linear()).angle()));
     rp.push_back(tiltDeg(E.linear()));
@@ -430,6 +433,7 @@ int main(int argc, char** argv) {
     std::printf("%-13s %6d %8.3f %8.3f %8.3f %9.4f | %8.2f %8.4f %9.4f | %7.2f %7.2f %6d\n", tr->name.c_str(),
                 s.rpe_pct.n, s.rpe_pct.mean, s.rpe_pct.median, s.rpe_pct.max, s.rpe_deg.mean, s.step_mm.mean,
                 s.step_deg.mean, s.step_rp_deg.mean, s.runtime_ms.median, s.runtime_ms.max, tr->failed);
+    std::printf("  %s: worst 1 s interval %.1f mm from t = %.1f s\n", tr->name.c_str(), s.step_mm.max, s.worst_1s_at);
     if (tr->failed) std::printf("  %s first failure: %s\n", tr->name.c_str(), tr->first_failure.c_str());
   }
   if (velodyne && prof_n > 0)
