@@ -319,8 +319,13 @@ TEST(NavLidarOdometry, RejectsStaleAndEmptyScansWithoutLosingState) {
 // drive. Measured (noise on, deskew on) after the Huber 0.05 -> 0.01 m, gate
 // 0.25 -> 0.1 m, submap 0.15 -> 0.2 m and plane-centre changes: worst over
 // 1 m 7.6 mm (passes), 0.25 deg (target 0.2: fails), whole run 9.9 mm over
-// 3 m (passes); it was about 1 deg and 2-4 cm over 1 m before. Run with
-// --gtest_also_run_disabled_tests.
+// 3 m (passes); it was about 1 deg and 2-4 cm over 1 m before. After the
+// speed changes (sort-based voxels, binned deskew, convergence exit) the
+// same run gives 12 mm / 0.39 deg / 20 mm: the worst segment is the start-up
+// (first second, accelerating from rest on one keyframe; the bench's worst
+// 1 s interval starts at t = 0.8 s) and swings by 0.2 deg with numerically
+// tiny changes, while the mean per 1 s stays 3-4 mm / 0.04-0.05 deg. Run
+// with --gtest_also_run_disabled_tests.
 TEST(GimbalLidarOdometry, DISABLED_TracksSweepsWithTheGimbalHeld) {
   const Recording r = drive(8.0, true);
   ASSERT_GT(r.clouds.size(), 70u);
