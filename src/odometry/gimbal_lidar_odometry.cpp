@@ -6,8 +6,10 @@
 #include <Eigen/Eigenvalues>
 
 #include <algorithm>
+#include <ctime>
 #include <cmath>
 #include <deque>
+#include <limits>
 #include <unordered_map>
 
 namespace robobim {
@@ -29,35 +31,53 @@ struct Cloud3 {
 };
 using KdTree3 = nanoflann::KDTreeSingleIndexAdaptor<nanoflann::L2_Simple_Adaptor<double, Cloud3>, Cloud3, 3>;
 
-std::vector<Eigen::Vector3d> voxelFilter(const std::vector<Eigen::Vector3d>& in, double voxel) {
-  struct Acc {
-    Eigen::Vector3d sum = Eigen::Vector3d::Zero();
-    int n = 0;
-  };
-  std::unordered_map<uint64_t, Acc> cells;
-  cells.reserve(in.size());
-  for (const auto& p : in) {
-    const int64_t ix = static_cast<int64_t>(std::floor(p.x() / voxel));
-    const int64_t iy = static_cast<int64_t>(std::floor(p.y() / voxel));
-    const int64_t iz = static_cast<int64_t>(std::floor(p.z() / voxel));
-    const uint64_t key = (static_cast<uint64_t>(ix) * 73856093u) ^ (static_cast<uint64_t>(iy) * 19349669u) ^
-                         (static_cast<uint64_t>(iz) * 83492791u);
-    Acc& a = cells[key];
-    a.sum += p;
-    ++a.n;
+// One point per voxel: the centroid (mean = true; off the surface where a
+// voxel holds an edge or two surfaces) or the measured point nearest to it
+// (always on a surface).
+std::vector<Eigen::Vector3d> voxelFilter(const std::vector<Eigen::Vector3d>& in, double voxel, bool mean = true) {
+  // Sort (cell key, index) pairs instead of a hash map of cells: no
+  // allocation per cell, ~2x faster on a 57k-point sweep.
+  std::vector<std::pair<uint64_t, uint32_t>> keyed;
+  keyed.reserve(in.size());
+  const double inv = 1.0 / voxel;
+  for (size_t i = 0; i < in.size(); ++i) {
+    const Eigen::Vector3d& p = in[i];
+    // 21 bits per axis (+-1e6 cells): beyond that the key wraps, harmless
+    // (two far-apart cells merge only if 2e6 voxels apart on every axis).
+    const uint64_t ix = static_cast<uint64_t>(static_cast<int64_t>(std::floor(p.x() * inv)) + (1 << 20)) & 0x1FFFFF;
+    const uint64_t iy = static_cast<uint64_t>(static_cast<int64_t>(std::floor(p.y() * inv)) + (1 << 20)) & 0x1FFFFF;
+    const uint64_t iz = static_cast<uint64_t>(static_cast<int64_t>(std::floor(p.z() * inv)) + (1 << 20)) & 0x1FFFFF;
+    keyed.emplace_back((ix << 42) | (iy << 21) | iz, static_cast<uint32_t>(i));
   }
+  std::sort(keyed.begin(), keyed.end());
   std::vector<Eigen::Vector3d> out;
-  out.reserve(cells.size());
-  for (const auto& kv : cells) out.push_back(kv.second.sum / kv.second.n);
-  std::sort(out.begin(), out.end(), [](const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
-    return a.x() < b.x() || (a.x() == b.x() && (a.y() < b.y() || (a.y() == b.y() && a.z() < b.z())));
-  });
+  out.reserve(keyed.size() / 2 + 1);
+  for (size_t a = 0; a < keyed.size();) {
+    size_t b = a;
+    Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+    while (b < keyed.size() && keyed[b].first == keyed[a].first) sum += in[keyed[b++].second];
+    const Eigen::Vector3d c = sum / static_cast<double>(b - a);
+    if (mean) {
+      out.push_back(c);
+    } else {
+      // The measured point nearest the centroid (always on a surface).
+      size_t best = a;
+      for (size_t k = a + 1; k < b; ++k)
+        if ((in[keyed[k].second] - c).squaredNorm() < (in[keyed[best].second] - c).squaredNorm()) best = k;
+      out.push_back(in[keyed[best].second]);
+    }
+    a = b;
+  }
   return out;
 }
 
 struct Submap {
   Cloud3 cloud;
   std::vector<Eigen::Vector3d> normals;
+  // The mean of each point's neighbourhood: the point of its local plane
+  // (less noisy than the point, and not biased toward the query by the
+  // nearest-neighbour choice).
+  std::vector<Eigen::Vector3d> centers;
   std::vector<bool> has_normal;
   std::unique_ptr<KdTree3> tree;
 
@@ -66,6 +86,7 @@ struct Submap {
     tree = std::make_unique<KdTree3>(3, cloud, nanoflann::KDTreeSingleIndexAdaptorParams(10));
     tree->buildIndex();
     normals.assign(cloud.pts.size(), Eigen::Vector3d::Zero());
+    centers = cloud.pts;
     has_normal.assign(cloud.pts.size(), false);
     const size_t k = 10;
     std::vector<uint32_t> idx(k);
@@ -85,12 +106,46 @@ struct Submap {
       const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(C);
       if (es.eigenvalues()[0] > 0.1 * es.eigenvalues()[1]) continue;  // not a plane
       normals[i] = es.eigenvectors().col(0);
+      centers[i] = mean;
       has_normal[i] = true;
     }
   }
 };
 
 }  // namespace
+
+size_t gimbalSweepToMountFrame(size_t n, const std::function<Eigen::Vector4f(size_t)>& point, double stamp,
+                               const std::function<bool(double, double*)>& angle_at,
+                               const std::function<Eigen::Isometry3d(double)>& mount_T_sensor,
+                               std::vector<Eigen::Vector4f>* out) {
+  out->clear();
+  out->reserve(n);
+  size_t dropped = 0;
+  float last_time = std::numeric_limits<float>::quiet_NaN();
+  bool last_ok = false;
+  Eigen::Matrix3f R = Eigen::Matrix3f::Identity();
+  Eigen::Vector3f t = Eigen::Vector3f::Zero();
+  for (size_t i = 0; i < n; ++i) {
+    const Eigen::Vector4f p = point(i);
+    if (!(p.w() == last_time)) {  // points of one firing share the transform
+      last_time = p.w();
+      double a = 0;
+      last_ok = std::isfinite(p.w()) && angle_at(stamp + static_cast<double>(p.w()), &a) && std::isfinite(a);
+      if (last_ok) {
+        const Eigen::Isometry3d T = mount_T_sensor(a);
+        R = T.linear().cast<float>();
+        t = T.translation().cast<float>();
+      }
+    }
+    if (!last_ok) {
+      ++dropped;
+      continue;
+    }
+    const Eigen::Vector3f q = R * p.head<3>() + t;
+    out->emplace_back(q.x(), q.y(), q.z(), p.w());
+  }
+  return dropped;
+}
 
 Eigen::Isometry3d expSE3(const Eigen::Matrix<double, 6, 1>& xi) {
   const Eigen::Vector3d v = xi.head<3>(), w = xi.tail<3>();
@@ -177,19 +232,54 @@ GimbalOdometryResult GimbalLidarOdometry::process(double stamp, const std::vecto
   if (dt > 0.5) m.velocity.setZero();
   // Deskew every point in range to the stamp (the sweep's first firing).
   const double lo2 = o.min_range * o.min_range, hi2 = o.max_range * o.max_range;
+  // Profile in CPU time of this thread (a loaded machine preempts the
+  // wall clock by 2x; this is what the work costs).
+  struct Clock {
+    static double now() {
+      timespec ts;
+      clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+      return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
+    }
+  };
+  auto since = [](double t0) { return 1e3 * (Clock::now() - t0); };
+  std::vector<int> bin_of;            // deskew cache: bin -> slot in bin_T (-1: not computed)
+  std::vector<Eigen::Isometry3d> bin_T;
   auto deskew = [&](const Eigen::Matrix<double, 6, 1>& v) {
+    const auto t0 = Clock::now();
     m.deskewed.clear();
     m.deskewed.reserve(points.size());
+    const bool binned = o.deskew_time_bin > 0;
+    bin_of.clear();
+    bin_T.clear();
     for (const auto& p : points) {
       const Eigen::Vector3d q(p.x(), p.y(), p.z());
       const double r2 = q.squaredNorm();
       if (!q.allFinite() || r2 < lo2 || r2 > hi2) continue;
-      if (o.deskew && p.w() > 0 && m.initialized)
-        m.deskewed.push_back(expSE3(v * static_cast<double>(p.w())) * q);
-      else
+      if (o.deskew && p.w() > 0 && m.initialized && std::isfinite(p.w())) {
+        if (!binned) {
+          m.deskewed.push_back(expSE3(v * static_cast<double>(p.w())) * q);
+          continue;
+        }
+        const size_t b = static_cast<size_t>(std::lround(static_cast<double>(p.w()) / o.deskew_time_bin));
+        if (b >= bin_of.size()) {
+          if (b > 1000000) {  // a time field far off the sweep: exact
+            m.deskewed.push_back(expSE3(v * static_cast<double>(p.w())) * q);
+            continue;
+          }
+          bin_of.resize(b + 1, -1);
+        }
+        if (bin_of[b] < 0) {
+          bin_of[b] = static_cast<int>(bin_T.size());
+          bin_T.push_back(expSE3(v * (static_cast<double>(b) * o.deskew_time_bin)));
+        }
+        m.deskewed.push_back(bin_T[bin_of[b]] * q);
+      } else {
         m.deskewed.push_back(q);
+      }
     }
-    return voxelFilter(m.deskewed, o.voxel);
+    std::vector<Eigen::Vector3d> out = voxelFilter(m.deskewed, o.voxel);
+    res.ms_deskew += since(t0);
+    return out;
   };
   std::vector<Eigen::Vector3d> src = deskew(m.velocity);
   res.points = static_cast<int>(src.size());
@@ -201,8 +291,10 @@ GimbalOdometryResult GimbalLidarOdometry::process(double stamp, const std::vecto
   if (!m.initialized) {
     m.initialized = true;
     m.last_stamp = stamp;
+    const auto t0 = Clock::now();
     m.keyframes.push_back({m.pose, voxelFilter(m.deskewed, o.map_voxel)});
     m.rebuild();
+    res.ms_submap = since(t0);
     res.ok = true;
     res.keyframe = true;
     res.pose = m.pose;
@@ -220,14 +312,20 @@ GimbalOdometryResult GimbalLidarOdometry::process(double stamp, const std::vecto
   // first registration the sweep is deskewed again with the velocity over
   // the interval ending at this sweep, and registered once more.
   const bool two_pass = o.deskew;
+  double ms_register = 0;
   for (int pass = 0; pass < (two_pass ? 2 : 1); ++pass) {
     if (pass > 0) {
       src = deskew(logSE3(m.pose.inverse() * T) / dt);
       if (static_cast<int>(src.size()) < o.min_points) break;
     }
+    const auto t_reg = Clock::now();
     for (it = 0; it < o.max_iterations; ++it) {
-      const double gate = std::max(o.min_correspondence,
-                                   o.max_correspondence * (1.0 - static_cast<double>(it) / 5.0));
+      ++res.total_iterations;
+      // The gate shrinks over the first iterations; the second pass starts
+      // from the first one's result (a few mm off at most) at the small gate.
+      const double gate = pass > 0 ? o.min_correspondence
+                                   : std::max(o.min_correspondence,
+                                              o.max_correspondence * (1.0 - static_cast<double>(it) / 5.0));
       H.setZero();
       Eigen::Matrix<double, 6, 1> g = Eigen::Matrix<double, 6, 1>::Zero();
       wsum = wr2 = r2sum = 0;
@@ -238,7 +336,7 @@ GimbalOdometryResult GimbalLidarOdometry::process(double stamp, const std::vecto
         if (m.submap.tree->knnSearch(q.data(), 1, idx.data(), d2.data()) < 1) continue;
         if (d2[0] > gate * gate || !m.submap.has_normal[idx[0]]) continue;
         const Eigen::Vector3d& n = m.submap.normals[idx[0]];
-        const double r = n.dot(q - m.submap.cloud.pts[idx[0]]);
+        const double r = n.dot(q - m.submap.centers[idx[0]]);
         const double w = std::abs(r) <= o.huber ? 1.0 : o.huber / std::abs(r);
         Eigen::Matrix<double, 1, 6> J;
         const Eigen::RowVector3d nR = n.transpose() * R;
@@ -255,9 +353,13 @@ GimbalOdometryResult GimbalLidarOdometry::process(double stamp, const std::vecto
       const Eigen::Matrix<double, 6, 1> delta = -H.ldlt().solve(g);
       if (!delta.allFinite()) break;
       T = T * expSE3(delta);
-      if (it >= 2 && delta.head<3>().norm() < 1e-6 && delta.tail<3>().norm() < 1e-7) break;
+      if ((pass > 0 || it >= 5) && delta.head<3>().norm() < o.converged_translation &&
+          delta.tail<3>().norm() < o.converged_rotation)
+        break;
     }
+    ms_register += since(t_reg);
   }
+  res.ms_register = ms_register;
   res.iterations = it + 1;
   res.inlier_ratio = static_cast<double>(inliers) / static_cast<double>(src.size());
   res.rms = inliers > 0 ? std::sqrt(r2sum / inliers) : 0;
@@ -285,9 +387,11 @@ GimbalOdometryResult GimbalLidarOdometry::process(double stamp, const std::vecto
   const Eigen::Isometry3d from_kf = m.keyframes.back().pose.inverse() * T;
   if (from_kf.translation().norm() > o.keyframe_distance ||
       Eigen::AngleAxisd(from_kf.linear()).angle() > o.keyframe_angle) {
+    const auto t0 = Clock::now();
     m.keyframes.push_back({T, voxelFilter(m.deskewed, o.map_voxel)});
     while (static_cast<int>(m.keyframes.size()) > o.submap_keyframes) m.keyframes.pop_front();
     m.rebuild();
+    res.ms_submap = since(t0);
     res.keyframe = true;
   }
   return res;

@@ -13,6 +13,8 @@
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
+#include <cstddef>
+#include <functional>
 #include <memory>
 #include <string>
 #include <vector>
@@ -24,12 +26,19 @@ struct GimbalOdometryOptions {
   double min_range = 1.0;            // [m] nearer returns dropped (robot body, arm)
   double max_range = 60.0;           // [m]
   double voxel = 0.3;                // [m] registration downsampling of a sweep
-  double map_voxel = 0.15;           // [m] submap resolution
+  double map_voxel = 0.2;            // [m] submap resolution (coarser averages the range noise:
+                                     // 0.15 -> 0.2 took the tilt error over 1 s from 0.13 to 0.04 deg)
   bool deskew = true;                // constant-velocity deskew to the stamp
   int max_iterations = 20;
   double max_correspondence = 1.0;   // [m] first iteration, shrinks to `min_correspondence`
-  double min_correspondence = 0.25;  // [m]
-  double huber = 0.05;               // [m]
+  double min_correspondence = 0.1;   // [m]
+  double huber = 0.01;               // [m] (0.05 let edge voxels bias roll/pitch by ~0.4 deg/s)
+  // Stop iterating once an update is below these (and the gate has shrunk).
+  double converged_translation = 1e-4;  // [m] (1e-5/1e-6: 18 iterations, 1e-4/1e-5: 13, same accuracy)
+  double converged_rotation = 1e-5;     // [rad]
+  // Deskew transforms are computed once per time bin of this width (and the
+  // point moved with its bin's): 20 us = 0.01 mm and 0.03 mm at 10 m at 1 m/s, 0.5 rad/s.
+  double deskew_time_bin = 20e-6;       // [s] 0: exact per point
   int submap_keyframes = 10;
   double keyframe_distance = 0.4;    // [m]
   double keyframe_angle = 0.12;      // [rad]
@@ -46,8 +55,11 @@ struct GimbalOdometryResult {
   int points = 0;
   double inlier_ratio = 0;
   double rms = 0;
-  int iterations = 0;
+  int iterations = 0;                // of the last pass
+  int total_iterations = 0;          // of both passes
   bool keyframe = false;
+  // Where the time went [ms]: deskew + downsampling, registration, submap rebuild.
+  double ms_deskew = 0, ms_register = 0, ms_submap = 0;
 };
 
 class GimbalLidarOdometry {
@@ -68,6 +80,18 @@ class GimbalLidarOdometry {
   struct Impl;
   std::unique_ptr<Impl> impl_;
 };
+
+// A sweep taken while the gimbal moves, re-expressed in the gimbal's parent
+// frame (gimbal_base, fixed on the robot), so that process() can deskew and
+// register it like a sweep of a fixed sensor: point i (`point(i)`: x y z in
+// the sensor frame at its firing, time after `stamp`) is moved with
+// `mount_T_sensor(angle)`, the angle being `angle_at(stamp + time)` (false:
+// angle unknown, the point is dropped). Times are kept. Returns the number
+// of points dropped.
+size_t gimbalSweepToMountFrame(size_t n, const std::function<Eigen::Vector4f(size_t)>& point, double stamp,
+                               const std::function<bool(double, double*)>& angle_at,
+                               const std::function<Eigen::Isometry3d(double)>& mount_T_sensor,
+                               std::vector<Eigen::Vector4f>* out);
 
 // SE(3) exponential of a body twist (v, w) and its logarithm.
 Eigen::Isometry3d expSE3(const Eigen::Matrix<double, 6, 1>& xi);
