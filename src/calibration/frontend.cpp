@@ -338,7 +338,13 @@ void CalibrationFrontEnd::lidarSecondPass(const PendingSweep* before, const Pend
     pts.emplace_back(q.x(), q.y(), q.z(), p[3]);
   }
   if (!lidar_second_connected_) lidar_second_.reset();
-  const odometry::GimbalOdometryResult r = lidar_second_.process(sweep.stamp, pts);
+  // The first pass's increment is the prediction (the second odometry's
+  // constant velocity is wrong by the whole rotation when the gimbal starts
+  // or stops between two sweeps).
+  const bool chained = before && lidar_second_connected_ && !data_.lidar.empty();
+  const odometry::GimbalOdometryResult r =
+      chained ? lidar_second_.process(sweep.stamp, pts, before->pose.inverse() * sweep.pose)
+              : lidar_second_.process(sweep.stamp, pts);
   if (!r.ok) {
     ++stats_.sweeps_rejected;
     note("velodyne_points " + fmt(sweep.stamp) + " s (second pass): " + r.message);

@@ -220,6 +220,16 @@ void GimbalLidarOdometry::reset() {
 }
 
 GimbalOdometryResult GimbalLidarOdometry::process(double stamp, const std::vector<Eigen::Vector4f>& points) {
+  return processSweep(stamp, points, nullptr);
+}
+
+GimbalOdometryResult GimbalLidarOdometry::process(double stamp, const std::vector<Eigen::Vector4f>& points,
+                                                  const Eigen::Isometry3d& predicted_increment) {
+  return processSweep(stamp, points, &predicted_increment);
+}
+
+GimbalOdometryResult GimbalLidarOdometry::processSweep(double stamp, const std::vector<Eigen::Vector4f>& points,
+                                                       const Eigen::Isometry3d* predicted_increment) {
   Impl& m = *impl_;
   const GimbalOdometryOptions& o = m.o;
   GimbalOdometryResult res;
@@ -300,7 +310,8 @@ GimbalOdometryResult GimbalLidarOdometry::process(double stamp, const std::vecto
     res.pose = m.pose;
     return res;
   }
-  const Eigen::Isometry3d predicted = m.pose * expSE3(m.velocity * dt);
+  const Eigen::Isometry3d predicted =
+      predicted_increment ? m.pose * *predicted_increment : m.pose * expSE3(m.velocity * dt);
   Eigen::Isometry3d T = predicted;
   std::vector<uint32_t> idx(1);
   std::vector<double> d2(1);

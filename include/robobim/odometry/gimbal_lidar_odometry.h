@@ -71,12 +71,20 @@ class GimbalLidarOdometry {
 
   // `points`: x y z [m] in the LiDAR frame and time [s] after `stamp`.
   GimbalOdometryResult process(double stamp, const std::vector<Eigen::Vector4f>& points);
+  // The same with the increment since the previous processed sweep known
+  // from outside (a first pass over the recording): it replaces the
+  // constant-velocity prediction, which a gimbal starting or stopping
+  // between two sweeps makes wrong by its whole rotation.
+  GimbalOdometryResult process(double stamp, const std::vector<Eigen::Vector4f>& points,
+                               const Eigen::Isometry3d& predicted_increment);
   void reset();
   const GimbalOdometryOptions& options() const;
   // Every point of the last sweep within range, deskewed (LiDAR frame at the stamp).
   const std::vector<Eigen::Vector3d>& lastDeskewed() const;
 
  private:
+  GimbalOdometryResult processSweep(double stamp, const std::vector<Eigen::Vector4f>& points,
+                                    const Eigen::Isometry3d* predicted_increment);
   struct Impl;
   std::unique_ptr<Impl> impl_;
 };
