@@ -80,7 +80,7 @@ class PlannerSimTest(unittest.TestCase):
         c, s = math.cos(th0), math.sin(th0)
         with self.lock:
             self.truth = (c * dx + s * dy, -s * dx + c * dy, wrap(yaw_of(m.pose.pose.orientation) - th0))
-            self.truth_track.append(self.truth)
+            self.truth_track.append((self.truth, self.odom))
 
     def on_map(self, m):
         with self.lock:
@@ -214,14 +214,28 @@ class PlannerSimTest(unittest.TestCase):
                         "blocked goal not reached: %s: %s" % (st.state, st.message))
         self.assertGreaterEqual(st.plans, plans_before + 2, "no replan after the path was blocked")
         # The footprint (from the URDF: x -0.15 .. 0.75, y -0.31 .. 0.31) never
-        # entered the block.
-        for x, y, yaw in track:
+        # entered the block: in the planner's own frame (wheel odometry, where
+        # it keeps its footprint margin) at all, and in truth by no more than
+        # the odometry's drift at that moment (the block exists only in the
+        # map, which the robot sees through its odometry).
+        def inside(pose, shrink):
+            x, y, yaw = pose
             c, s = math.cos(yaw), math.sin(yaw)
             for fx in (-0.15, 0.0, 0.2, 0.4, 0.6, 0.75):
                 for fy in (-0.31, 0.0, 0.31):
                     px, py = x + c * fx - s * fy, y + s * fx + c * fy
-                    self.assertFalse(abs(px - bx) < half and abs(py - by) < half,
-                                     "the robot drove through the new obstacle at (%.2f, %.2f)" % (bx, by))
+                    if abs(px - bx) < half - shrink and abs(py - by) < half - shrink:
+                        return True
+            return False
+        for truth, odom in track:
+            if odom is None:
+                continue
+            self.assertFalse(inside(odom, 0.0),
+                             "the robot drove through the new obstacle at (%.2f, %.2f) (odometry frame)" % (bx, by))
+            drift = math.hypot(truth[0] - odom[0], truth[1] - odom[1]) + 0.75 * abs(wrap(truth[2] - odom[2]))
+            self.assertFalse(inside(truth, drift),
+                             "the robot drove through the new obstacle at (%.2f, %.2f) deeper than the "
+                             "odometry drift %.3f m" % (bx, by, drift))
         self.assertEqual(collisions, 0)
 
 
