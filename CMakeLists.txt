@@ -57,6 +57,7 @@ include_directories(SYSTEM ${EIGEN3_INCLUDE_DIRS})
 # One folder per module; each adds its core library, nodelet, tools and tests
 # (see cmake/robobim.cmake for the helpers they use).
 add_subdirectory(src/common)
+add_subdirectory(src/ros)
 add_subdirectory(src/filtering)
 add_subdirectory(src/quality)
 add_subdirectory(src/gimbal)

@@ -1,7 +1,13 @@
-# common: robot model (URDF + robot.yaml), pose/joint buffers, point types.
+# common: robot model (URDF + robot.yaml), geometry, pose/joint buffers,
+# file I/O (atomic writes), the YAML reader, the calibration file, the 2D grid.
 add_library(robobim_common
   robot_model.cpp
   pose_buffer.cpp
+  geometry.cpp
+  file_io.cpp
+  yaml_reader.cpp
+  calibration_file.cpp
+  occupancy_grid.cpp
 )
 target_include_directories(robobim_common SYSTEM PRIVATE ${urdfdom_INCLUDE_DIRS} ${YAML_CPP_INCLUDE_DIR})
 target_link_libraries(robobim_common ${urdfdom_LIBRARIES} ${YAML_CPP_LIBRARIES})

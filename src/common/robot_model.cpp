@@ -1,5 +1,8 @@
 #include "robobim/common/robot_model.h"
 
+#include "robobim/common/file_io.h"
+#include "robobim/common/geometry.h"
+
 #include <urdf_model/model.h>
 #include <urdf_parser/urdf_parser.h>
 #include <yaml-cpp/yaml.h>
@@ -18,23 +21,6 @@ double ChassisParams::minTurningRadius() const {
 }
 
 namespace {
-
-std::string readFile(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw std::runtime_error("cannot open '" + path + "'");
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
-
-Eigen::Isometry3d toEigen(const urdf::Pose& p) {
-  Eigen::Isometry3d t = Eigen::Isometry3d::Identity();
-  t.translation() = Eigen::Vector3d(p.position.x, p.position.y, p.position.z);
-  t.linear() = Eigen::Quaterniond(p.rotation.w, p.rotation.x, p.rotation.y, p.rotation.z)
-                   .normalized()
-                   .toRotationMatrix();
-  return t;
-}
 
 double required(const YAML::Node& node, const char* key, const std::string& where) {
   if (!node[key]) throw std::runtime_error(where + ": missing key '" + key + "'");
@@ -63,6 +49,8 @@ struct RobotModel::Impl {
     Eigen::Isometry3d origin = Eigen::Isometry3d::Identity();
     bool movable = false;               // only the gimbal joint
     std::vector<CollisionShape> shapes;
+    bool has_inertial = false;
+    LinkInertial inertial;
   };
   std::string name, root;
   std::map<std::string, LinkInfo> links;
@@ -82,7 +70,7 @@ RobotModel::RobotModel(RobotModel&&) noexcept = default;
 RobotModel& RobotModel::operator=(RobotModel&&) noexcept = default;
 
 RobotModel RobotModel::load(const std::string& urdf_path, const std::string& robot_yaml_path) {
-  return fromStrings(readFile(urdf_path), readFile(robot_yaml_path),
+  return fromStrings(readFile(urdf_path, "URDF"), readFile(robot_yaml_path, "robot config"),
                      urdf_path + " + " + robot_yaml_path);
 }
 
@@ -139,7 +127,7 @@ RobotModel RobotModel::fromStrings(const std::string& urdf_xml, const std::strin
       const auto& j = link->parent_joint;
       info.parent = j->parent_link_name;
       info.joint = j->name;
-      info.origin = toEigen(j->parent_to_joint_origin_transform);
+      info.origin = poseFromUrdf(j->parent_to_joint_origin_transform);
       if (j->type == urdf::Joint::REVOLUTE || j->type == urdf::Joint::CONTINUOUS ||
           j->type == urdf::Joint::PRISMATIC || j->type == urdf::Joint::FLOATING ||
           j->type == urdf::Joint::PLANAR) {
@@ -162,13 +150,24 @@ RobotModel RobotModel::fromStrings(const std::string& urdf_xml, const std::strin
         g.upper = j->limits->upper;
         g.velocity_limit = j->limits->velocity;
         g.effort_limit = j->limits->effort;
+        if (j->dynamics) {
+          g.damping = j->dynamics->damping;
+          g.friction = j->dynamics->friction;
+        }
       }
+    }
+    if (link->inertial) {
+      const auto& in = *link->inertial;
+      info.has_inertial = true;
+      info.inertial.mass = in.mass;
+      info.inertial.origin = poseFromUrdf(in.origin);
+      info.inertial.inertia << in.ixx, in.ixy, in.ixz, in.ixy, in.iyy, in.iyz, in.ixz, in.iyz, in.izz;
     }
     for (const auto& col : link->collision_array) {
       if (!col || !col->geometry) continue;
       CollisionShape s;
       s.link = link->name;
-      s.origin = toEigen(col->origin);
+      s.origin = poseFromUrdf(col->origin);
       switch (col->geometry->type) {
         case urdf::Geometry::BOX: {
           auto b = std::static_pointer_cast<urdf::Box>(col->geometry);
@@ -227,6 +226,12 @@ std::vector<std::string> RobotModel::links() const {
 }
 
 bool RobotModel::hasLink(const std::string& link) const { return impl_->links.count(link) > 0; }
+
+const LinkInertial* RobotModel::inertial(const std::string& link) const {
+  auto it = impl_->links.find(link);
+  if (it == impl_->links.end()) throw std::runtime_error("unknown link '" + link + "'");
+  return it->second.has_inertial ? &it->second.inertial : nullptr;
+}
 
 std::string RobotModel::parentLink(const std::string& link) const {
   auto it = impl_->links.find(link);

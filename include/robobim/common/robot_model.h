@@ -36,6 +36,8 @@ struct GimbalParams {
   double lower = 0, upper = 0;     // [rad] URDF limits
   double velocity_limit = 0;       // [rad/s] URDF
   double effort_limit = 0;         // [N m] URDF
+  double damping = 0;              // [N m s/rad] URDF <dynamics> (viscous)
+  double friction = 0;             // [N m] URDF <dynamics> (Coulomb)
   double soft_limit = 0;           // [rad] config: setpoints clamped to +/- this
   double hard_limit = 0;           // [rad] config: trip beyond +/- this
   double max_velocity = 0;         // [rad/s] config
@@ -49,6 +51,14 @@ struct CollisionShape {
   Eigen::Vector3d size = Eigen::Vector3d::Zero();            // box edges [m]
   double radius = 0;                                         // cylinder / sphere [m]
   double length = 0;                                         // cylinder, along its z [m]
+};
+
+// A link's <inertial>: mass [kg] and the inertia tensor [kg m^2] about the
+// centre of mass, in the frame `origin` (pose in the link frame).
+struct LinkInertial {
+  double mass = 0;
+  Eigen::Isometry3d origin = Eigen::Isometry3d::Identity();
+  Eigen::Matrix3d inertia = Eigen::Matrix3d::Zero();
 };
 
 // A rectangle on the ground plane, in base_link: centre, heading, half sizes.
@@ -95,6 +105,8 @@ class RobotModel {
   void setJointOrigin(const std::string& child_link, const Eigen::Isometry3d& parent_T_child);
 
   std::vector<CollisionShape> collisionShapes(const std::string& link) const;
+  // The link's <inertial>, nullptr when the URDF gives none. Throws for an unknown link.
+  const LinkInertial* inertial(const std::string& link) const;
   const std::vector<std::string>& footprintLinks() const;
   const std::vector<std::string>& selfFilterLinks() const;
   // Ground-plane rectangles of the footprint links' collision boxes, in base_link.
