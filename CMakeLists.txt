@@ -51,7 +51,9 @@ catkin_package(
 
 include(cmake/robobim.cmake)
 
-include_directories(include ${catkin_INCLUDE_DIRS})
+# Only the package's own headers and Eigen for everyone; catkin's include
+# directories go to the ROS targets only (robobim_enforce_core_split below).
+include_directories(include)
 include_directories(SYSTEM ${EIGEN3_INCLUDE_DIRS})
 
 # One folder per module; each adds its core library, nodelet, tools and tests
@@ -70,9 +72,15 @@ add_subdirectory(src/calibration)
 # Foundation tests (robot description, package metadata).
 if(CATKIN_ENABLE_TESTING)
   robobim_add_gtest(test_urdf test/unit/test_urdf.cpp LIBS robobim_common)
+  # Defaults from one source: config/*.yaml and cfg/*.cfg against the config
+  # structs of the nodelets (+ the firmware's gains).
+  robobim_add_gtest(test_config_defaults test/unit/test_config_defaults.cpp
+                    LIBS robobim_deskew robobim_odometry robobim_calibration robobim_gimbal robobim_gimbal_control
+                         ${YAML_CPP_LIBRARIES})
   robobim_add_rostest(test/integration/description.test)
 endif()
 robobim_write_test_manifest()
+robobim_enforce_core_split()
 
 install(DIRECTORY include/${PROJECT_NAME}/ DESTINATION ${CATKIN_GLOBAL_INCLUDE_DESTINATION}/${PROJECT_NAME})
 install(DIRECTORY launch urdf config rviz DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})

@@ -1,12 +1,6 @@
-<!-- Nodelets of the robobim package. One <library> per module library. -->
+<!-- Nodelets of the robobim package. One <library> per module library; every class is
+     robobim::<module>::<Name>Nodelet. -->
 <class_libraries>
-  <library path="lib/librobobim_common_nodelets">
-    <class name="robobim/JointSweep" type="robobim::JointSweepNodelet"
-           base_class_type="nodelet::Nodelet">
-      <description>Publishes sensor_msgs/JointState for the gimbal joint sweeping
-        between two angles (bring-up and rviz checks without hardware).</description>
-    </class>
-  </library>
   <library path="lib/librobobim_deskew_nodelet">
     <class name="robobim/Deskew" type="robobim::deskew::DeskewNodelet"
            base_class_type="nodelet::Nodelet">
@@ -20,20 +14,20 @@
     </class>
   </library>
   <library path="lib/librobobim_deskew_bench_nodelets">
-    <class name="robobim/DeskewLatencyProbe" type="robobim::deskew::DeskewLatencyProbe"
+    <class name="robobim/DeskewLatencyProbe" type="robobim::deskew::DeskewLatencyProbeNodelet"
            base_class_type="nodelet::Nodelet">
       <description>Benchmark tool: publishes analytic sweeps and motion streams and measures the
         publish -> robobim/Deskew -> subscribe latency in one manager (scripts/bench deskew).</description>
     </class>
   </library>
   <library path="lib/librobobim_odometry_nodelets">
-    <class name="robobim/NavLidarOdometry" type="robobim::NavLidarOdometryNodelet"
+    <class name="robobim/NavLidarOdometry" type="robobim::odometry::NavLidarOdometryNodelet"
            base_class_type="nodelet::Nodelet">
       <description>2D odometry of the navigation LiDAR: /nav_scan (deskewed, correlative search +
         Ceres point-to-line against a keyframe submap) to nav_msgs/Odometry /nav_lidar_odom
         with the match covariance (docs/calibration.md).</description>
     </class>
-    <class name="robobim/GimbalLidarOdometry" type="robobim::GimbalLidarOdometryNodelet"
+    <class name="robobim/GimbalLidarOdometry" type="robobim::odometry::GimbalLidarOdometryNodelet"
            base_class_type="nodelet::Nodelet">
       <description>3D odometry of the gimbal LiDAR: deskewed sweeps (deskew/points_base) or raw
         /velodyne_points + gimbal joint states (held or sweeping), point-to-plane against a
@@ -42,7 +36,7 @@
     </class>
   </library>
   <library path="lib/librobobim_filtering_nodelet">
-    <class name="robobim/FilterChain" type="robobim::FilterChainNodelet"
+    <class name="robobim/FilterChain" type="robobim::filtering::FilterChainNodelet"
            base_class_type="nodelet::Nodelet">
       <description>Point-cloud filter chain configured in YAML: finite points, self-filter
         (URDF collision shapes at each point's time), range limits, voxel grid,
@@ -50,7 +44,7 @@
     </class>
   </library>
   <library path="lib/librobobim_quality_nodelet">
-    <class name="robobim/ScanQuality" type="robobim::ScanQualityNodelet"
+    <class name="robobim/ScanQuality" type="robobim::quality::ScanQualityNodelet"
            base_class_type="nodelet::Nodelet">
       <description>Scan quality of the accumulated cloud per planar surface (density,
         coverage, holes, Ripley-L uniformity) as robobim/ScanQuality, an rviz heat map and
@@ -76,7 +70,12 @@
     </class>
   </library>
   <library path="lib/librobobim_gimbal_nodelet">
-    <class name="robobim/GimbalDriver" type="robobim::GimbalDriverNodelet"
+    <class name="robobim/JointSweep" type="robobim::gimbal::JointSweepNodelet"
+           base_class_type="nodelet::Nodelet">
+      <description>Publishes sensor_msgs/JointState for the gimbal joint sweeping
+        between two angles (bring-up and rviz checks without hardware).</description>
+    </class>
+    <class name="robobim/GimbalDriver" type="robobim::gimbal::GimbalDriverNodelet"
            base_class_type="nodelet::Nodelet">
       <description>Gimbal MCU driver: robobim/GimbalCommand to the serial protocol,
         telemetry to sensor_msgs/JointState (MCU sample time mapped to ROS time),
@@ -92,7 +91,7 @@
     </class>
   </library>
   <library path="lib/librobobim_calibration_nodelets">
-    <class name="robobim/CalibrationDrive" type="robobim::CalibrationDriveNodelet"
+    <class name="robobim/CalibrationDrive" type="robobim::calibration::CalibrationDriveNodelet"
            base_class_type="nodelet::Nodelet">
       <description>Calibration manoeuvre on /cmd_vel, closed loop on /wheel_odom: figure-eights
         both ways with varying speed, gimbal holds at several angles on /gimbal/command; stops,

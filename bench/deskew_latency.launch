@@ -7,7 +7,7 @@
   <node pkg="nodelet" type="nodelet" name="latency_probe" args="load robobim/DeskewLatencyProbe deskew_manager"
         output="screen">
     <param name="urdf_file" value="$(find robobim)/urdf/robobim.urdf"/>
-    <param name="robot_yaml" value="$(find robobim)/config/robot.yaml"/>
+    <param name="robot_config" value="$(find robobim)/config/robot.yaml"/>
     <param name="lidar_config" value="$(find robobim)/config/sensors/vlp32c.yaml"/>
     <param name="result_file" value="$(arg result_file)"/>
     <param name="clouds" value="$(arg clouds)"/>

@@ -1,9 +1,8 @@
 # Helpers shared by every module's CMakeLists.txt.
 #
-#   robobim_add_library(NAME SOURCES... [LIBS ...])
-#       A ROS-free core library (or a nodelet library when it links catkin).
-#   robobim_add_gtest(NAME SOURCES... [LIBS ...] [TIMEOUT s])
-#       A gtest unit test that needs no roscore. scripts/test runs it.
+#   robobim_add_gtest(NAME SOURCES... [LIBS ...] [TIMEOUT s] [ROS])
+#       A gtest unit test that needs no roscore. scripts/test runs it. ROS:
+#       the test checks ROS-side code (src/ros, message headers) and links catkin.
 #   robobim_add_rostest(FILE.test [DEPENDENCIES targets...] [TIMEOUT s])
 #       A rostest suite (path relative to the package root, e.g.
 #       test/integration/x.test). scripts/test runs it (with its own roscore).
@@ -17,13 +16,17 @@
 set_property(GLOBAL PROPERTY ROBOBIM_TEST_LINES "")
 
 function(robobim_add_gtest name)
-  cmake_parse_arguments(ARG "" "TIMEOUT" "LIBS" ${ARGN})
+  cmake_parse_arguments(ARG "ROS" "TIMEOUT" "LIBS" ${ARGN})
   if(NOT ARG_TIMEOUT)
     set(ARG_TIMEOUT 300)
   endif()
   catkin_add_gtest(${name} ${ARG_UNPARSED_ARGUMENTS})
   if(TARGET ${name})
-    target_link_libraries(${name} ${ARG_LIBS} ${catkin_LIBRARIES} gtest_main)
+    if(ARG_ROS)
+      target_link_libraries(${name} ${ARG_LIBS} ${catkin_LIBRARIES} gtest_main)
+    else()
+      target_link_libraries(${name} ${ARG_LIBS} gtest_main)
+    endif()
     target_compile_definitions(${name} PRIVATE
       ROBOBIM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
     set_property(GLOBAL APPEND PROPERTY ROBOBIM_TEST_LINES
@@ -89,4 +92,53 @@ function(robobim_add_bench name)
   add_executable(bench_${name} ${ARG_UNPARSED_ARGUMENTS})
   target_link_libraries(bench_${name} ${ARG_LIBS})
   target_compile_definitions(bench_${name} PRIVATE ROBOBIM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+endfunction()
+
+# The core / node split, enforced (issue 12). Called once at the end of the
+# top-level CMakeLists.txt, after every module: a target that links ROS
+# (catkin's roscpp, or robobim_ros) is a ROS target — nodelets, tools, ROS
+# tests — and gets catkin's include directories; every other target is a
+# ROS-free core (or its unit test) and gets cmake/ros_free_core/ first on its
+# include path, whose ros/ros.h, ros/node_handle.h, ros/console.h,
+# nodelet/nodelet.h, tf2_ros/*.h stop the compilation with an #error. (Debian
+# installs ROS in /usr/include, so leaving the include directory out alone
+# would not stop a core from including ROS.) test/python/test_layout.py
+# checks the sources for the same rule.
+function(_robobim_collect_targets dir out)
+  get_property(targets DIRECTORY ${dir} PROPERTY BUILDSYSTEM_TARGETS)
+  get_property(subdirs DIRECTORY ${dir} PROPERTY SUBDIRECTORIES)
+  foreach(sub ${subdirs})
+    _robobim_collect_targets(${sub} sub_targets)
+    list(APPEND targets ${sub_targets})
+  endforeach()
+  set(${out} ${targets} PARENT_SCOPE)
+endfunction()
+
+function(robobim_enforce_core_split)
+  _robobim_collect_targets(${PROJECT_SOURCE_DIR} targets)
+  set(ros_targets "")
+  set(core_targets "")
+  foreach(t ${targets})
+    get_target_property(type ${t} TYPE)
+    if(NOT type MATCHES "^(STATIC_LIBRARY|SHARED_LIBRARY|MODULE_LIBRARY|EXECUTABLE)$")
+      continue()
+    endif()
+    get_target_property(libs ${t} LINK_LIBRARIES)
+    set(is_ros FALSE)
+    foreach(l ${libs})
+      if(l MATCHES "roscpp|nodeletlib|robobim_ros$")
+        set(is_ros TRUE)
+      endif()
+    endforeach()
+    if(is_ros)
+      target_include_directories(${t} SYSTEM PRIVATE ${catkin_INCLUDE_DIRS})
+      list(APPEND ros_targets ${t})
+    else()
+      target_include_directories(${t} BEFORE PRIVATE ${PROJECT_SOURCE_DIR}/cmake/ros_free_core)
+      list(APPEND core_targets ${t})
+    endif()
+  endforeach()
+  list(LENGTH ros_targets n_ros)
+  list(LENGTH core_targets n_core)
+  message(STATUS "robobim: ${n_core} ROS-free targets, ${n_ros} ROS targets (nodelets, tools, ROS tests)")
 endfunction()

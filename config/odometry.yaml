@@ -17,9 +17,9 @@ gimbal_lidar_odometry:     # robobim/GimbalLidarOdometry -> /gimbal_lidar_odom
   min_range: 1.0           # [m] nearer returns dropped (robot body)
   max_range: 60.0          # [m]
   voxel: 0.3               # [m] registration downsampling of a sweep
-  map_voxel: 0.15          # [m] submap resolution
+  map_voxel: 0.2           # [m] submap resolution
   max_iterations: 20
-  huber: 0.05              # [m]
+  huber: 0.01              # [m]
   submap_keyframes: 10
   keyframe_distance: 0.4   # [m]
   keyframe_angle: 0.12     # [rad]

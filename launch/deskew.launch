@@ -60,7 +60,7 @@
     <param if="$(eval arg('max_pending') != '')" name="max_pending" value="$(arg max_pending)"/>
     <param name="calibration_file" value="$(arg calibration)"/>
     <param name="urdf_file" value="$(find robobim)/urdf/robobim.urdf"/>
-    <param name="robot_yaml" value="$(find robobim)/config/robot.yaml"/>
+    <param name="robot_config" value="$(find robobim)/config/robot.yaml"/>
     <param name="lidar_config" value="$(find robobim)/config/sensors/vlp32c.yaml"/>
     <remap from="velodyne_points" to="$(arg points)"/>
     <remap from="gimbal/joint_states" to="$(arg joint_states)"/>

@@ -38,7 +38,7 @@
       <param name="exclusive" value="$(arg exclusive)"/>
       <param name="command_watchdog" value="$(arg command_watchdog)"/>
       <param name="clock_max_drift" value="$(arg clock_max_drift)"/>
-      <param name="robot_yaml" value="$(find robobim)/config/robot.yaml"/>
+      <param name="robot_config" value="$(find robobim)/config/robot.yaml"/>
     </node>
   </group>
 </launch>

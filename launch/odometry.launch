@@ -49,7 +49,7 @@
     <param name="input" value="$(arg gimbal_input)"/>
     <param name="publish_tf" value="$(arg publish_tf)"/>
     <param name="urdf_file" value="$(find robobim)/urdf/robobim.urdf"/>
-    <param name="robot_yaml" value="$(find robobim)/config/robot.yaml"/>
+    <param name="robot_config" value="$(find robobim)/config/robot.yaml"/>
     <remap from="deskew/points_base" to="$(arg points_base)"/>
     <remap from="velodyne_points" to="$(arg points)"/>
     <remap from="gimbal/joint_states" to="$(arg joint_states)"/>

@@ -22,6 +22,7 @@ uint32 FAULT_INTERNAL=128            # non-finite controller state or invalid pa
 uint32 FAULT_ALIGN=256               # electrical alignment on the first arm failed (latched)
 uint32 FAULT_LINK_DOWN=65536         # host: serial link lost or silent
 uint32 FAULT_VERSION_MISMATCH=131072 # host: protocol version handshake failed
+uint32 FAULTS_TRIP=399               # the latched faults above: they disarm until an explicit arm
 
 Header header
 uint8 mode

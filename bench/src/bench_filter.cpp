@@ -8,6 +8,7 @@
 // the gimbal sweeping at 30 deg/s; the robot's own boxes are in the scene (the
 // self-filter's work), 0.3 % of the beams return spurious points (the outlier
 // filters' work). Points are deskewed into the world frame.
+#include "robobim/common/file_io.h"
 #include "robobim/common/point_types.h"
 #include "robobim/common/robot_model.h"
 #include "robobim/filtering/filter_chain.h"
@@ -47,12 +48,6 @@ double cpuMs() {
 double median(std::vector<double> v) {
   std::sort(v.begin(), v.end());
   return v.empty() ? 0 : v[v.size() / 2];
-}
-std::string readFile(const std::string& p) {
-  std::ifstream in(p);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
 }
 }  // namespace
 

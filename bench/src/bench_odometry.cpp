@@ -322,7 +322,7 @@ int main(int argc, char** argv) {
       angle_lo = std::min(angle_lo, s.state.angle), angle_hi = std::max(angle_hi, s.state.angle);
   };
   o.nav_scan = [&](const sim::NavScan& s) {
-    odometry::LaserScan2D l;
+    LaserScan2D l;
     l.stamp = s.stamp;
     l.angle_min = s.angle_min;
     l.angle_increment = s.angle_increment;

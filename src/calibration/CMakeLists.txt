@@ -38,14 +38,14 @@ install(TARGETS robobim_calibration_pipeline
 # robobim/CalibrationDrive: the calibration manoeuvre on /cmd_vel, closed
 # loop on /wheel_odom (launch/calibration_drive.launch).
 add_library(robobim_calibration_nodelets calibration_drive_nodelet.cpp)
-target_link_libraries(robobim_calibration_nodelets robobim_calibration_pipeline ${catkin_LIBRARIES})
+target_link_libraries(robobim_calibration_nodelets robobim_calibration_pipeline robobim_ros ${catkin_LIBRARIES})
 add_dependencies(robobim_calibration_nodelets ${catkin_EXPORTED_TARGETS} ${PROJECT_NAME}_generate_messages_cpp)
 install(TARGETS robobim_calibration_nodelets
   ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION})
 
 # robobim calibrate (--bag FILE | --sim) --out DIR: the only part that links ROS (rosbag).
-robobim_add_tool(calibrate tools/calibrate.cpp LIBS robobim_calibration_pipeline ${catkin_LIBRARIES})
+robobim_add_tool(calibrate tools/calibrate.cpp LIBS robobim_calibration_pipeline robobim_ros ${catkin_LIBRARIES})
 target_compile_definitions(robobim_calibrate PRIVATE ROBOBIM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 # robobim calibrated-urdf --calibration calibration.yaml: the calibrated URDF on
 # stdout (description.launch calibration:=FILE.yaml).

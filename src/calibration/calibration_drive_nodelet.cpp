@@ -9,6 +9,7 @@
 // on the robot: roslaunch's required="true" stops rosbag record, which
 // closes its bag on SIGINT).
 #include "robobim/calibration/manoeuvre.h"
+#include "robobim/ros/parameters.h"
 
 #include <geometry_msgs/Twist.h>
 #include <nav_msgs/Odometry.h>
@@ -26,20 +27,15 @@
 #include <mutex>
 
 namespace robobim {
+namespace calibration {
 
 class CalibrationDriveNodelet : public nodelet::Nodelet {
  private:
   void onInit() override {
     ros::NodeHandle& nh = getNodeHandle();
     ros::NodeHandle& pnh = getPrivateNodeHandle();
-    calibration::ManoeuvreConfig c;
-    pnh.param("duration", c.duration, c.duration);
-    pnh.param("radius", c.radius, c.radius);
-    pnh.param("speed", c.speed, c.speed);
-    pnh.param("speed_variation", c.speed_variation, c.speed_variation);
-    pnh.param("speed_period", c.speed_period, c.speed_period);
-    pnh.param("gimbal_angles", c.gimbal_angles, c.gimbal_angles);
-    pnh.param("hold_time", c.hold_time, c.hold_time);
+    ManoeuvreConfig c;
+    ros_adapter::loadConfig(pnh, &c);
     sim::RouteFollowerParams fp;
     pnh.param("lookahead", fp.lookahead, fp.lookahead);
     pnh.param("wheelbase", fp.wheelbase, fp.wheelbase);
@@ -65,11 +61,11 @@ class CalibrationDriveNodelet : public nodelet::Nodelet {
       return;
     }
     try {
-      calibration::validate(c);
+      validate(c);
       if (!(rate_ > 0) || !(max_speed_ > 0) || c.speed * (1 + c.speed_variation) > max_speed_ + 1e-9)
         throw std::invalid_argument("~rate must be > 0 and speed * (1 + speed_variation) <= ~max_speed (" +
                                     std::to_string(max_speed_) + " m/s)");
-      manoeuvre_.reset(new calibration::CalibrationManoeuvre(c, fp));
+      manoeuvre_.reset(new CalibrationManoeuvre(c, fp));
       gimbal_angle_ = c.gimbal_angles.front();
     } catch (const std::exception& e) {
       NODELET_FATAL("CalibrationDrive: %s", e.what());
@@ -155,9 +151,9 @@ class CalibrationDriveNodelet : public nodelet::Nodelet {
     const auto& q = msg->pose.pose.orientation;
     pose.yaw = std::atan2(2 * (q.w * q.z + q.x * q.y), 1 - 2 * (q.y * q.y + q.z * q.z));
     const double elapsed = (t - start_).toSec();
-    const calibration::ManoeuvreCommand c = manoeuvre_->update(elapsed, pose);
+    const ManoeuvreCommand c = manoeuvre_->update(elapsed, pose);
     gimbal_angle_ = c.gimbal_angle;
-    const calibration::ManoeuvreProgress& p = manoeuvre_->progress();
+    const ManoeuvreProgress& p = manoeuvre_->progress();
     if (elapsed >= next_log_ || c.done) {
       next_log_ += log_period_;
       NODELET_INFO("CalibrationDrive: %.0f / %.0f s, %.1f m, turned %.0f deg left / %.0f deg right, gimbal hold "
@@ -192,7 +188,7 @@ class CalibrationDriveNodelet : public nodelet::Nodelet {
     ros::shutdown();
   }
 
-  std::unique_ptr<calibration::CalibrationManoeuvre> manoeuvre_;
+  std::unique_ptr<CalibrationManoeuvre> manoeuvre_;
   ros::Publisher cmd_pub_, gimbal_pub_, done_pub_;
   ros::Subscriber odom_sub_, ready_sub_, status_sub_;
   ros::Timer gimbal_timer_;
@@ -205,6 +201,7 @@ class CalibrationDriveNodelet : public nodelet::Nodelet {
   bool command_gimbal_ = true, shutdown_when_done_ = true, driving_ = false, done_ = false, finished_ = false;
 };
 
+}  // namespace calibration
 }  // namespace robobim
 
-PLUGINLIB_EXPORT_CLASS(robobim::CalibrationDriveNodelet, nodelet::Nodelet)
+PLUGINLIB_EXPORT_CLASS(robobim::calibration::CalibrationDriveNodelet, nodelet::Nodelet)

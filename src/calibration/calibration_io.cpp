@@ -1,13 +1,13 @@
 #include "robobim/calibration/calibration_io.h"
 
 #include "robobim/calibration/geometry.h"
+#include "robobim/common/file_io.h"
 
 #include <tinyxml.h>
 #include <urdf_parser/urdf_parser.h>
 #include <yaml-cpp/yaml.h>
 
 #include <cmath>
-#include <fstream>
 #include <iomanip>
 #include <memory>
 #include <sstream>
@@ -62,57 +62,12 @@ void emitPrior(YAML::Emitter& y, const char* key, const Eigen::Isometry3d& T) {
   y << YAML::EndMap;
 }
 
-std::string where(const YAML::Node& n, const std::string& src, const std::string& key) {
-  std::ostringstream s;
-  s << src;
-  if (n.Mark().line >= 0) s << ":" << n.Mark().line + 1;
-  s << ": '" << key << "'";
-  return s.str();
-}
-
-double scalarValue(const YAML::Node& n, const std::string& src, const std::string& key) {
-  try {
-    if (n.IsScalar()) return n.as<double>();
-    if (n.IsMap() && n["value"]) return n["value"].as<double>();
-  } catch (const YAML::Exception&) {
-  }
-  throw std::runtime_error(where(n, src, key) + " must be a number or {value: number, ...}");
-}
-
-Eigen::Vector3d vec3(const YAML::Node& n, const std::string& src, const std::string& key) {
-  if (!n.IsSequence() || n.size() != 3)
-    throw std::runtime_error(where(n, src, key) + " must be a list of 3 numbers");
-  try {
-    return {n[0].as<double>(), n[1].as<double>(), n[2].as<double>()};
-  } catch (const YAML::Exception&) {
-    throw std::runtime_error(where(n, src, key) + " must be a list of 3 numbers");
-  }
-}
-
-Eigen::Isometry3d mountOf(const YAML::Node& n, const Eigen::Isometry3d& def, const std::string& src,
-                          const std::string& key) {
-  if (!n.IsMap()) throw std::runtime_error(where(n, src, key) + " must be a map {xyz: [...], rpy: [...]}");
-  Eigen::Vector3d xyz = def.translation(), rpy = rpyFromRotation(def.linear());
-  if (n["xyz"]) xyz = vec3(n["xyz"], src, key + ".xyz");
-  if (n["rpy"]) rpy = vec3(n["rpy"], src, key + ".rpy");
-  return poseFromXyzRpy(xyz, rpy);
-}
-
 urdf::Pose toUrdf(const Eigen::Isometry3d& T) {
   urdf::Pose p;
   p.position = urdf::Vector3(T.translation().x(), T.translation().y(), T.translation().z());
   const Eigen::Quaterniond q(T.linear());
   p.rotation.setFromQuaternion(q.x(), q.y(), q.z(), q.w());
   return p;
-}
-
-Eigen::Isometry3d fromUrdf(const urdf::Pose& p) {
-  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
-  T.translation() = Eigen::Vector3d(p.position.x, p.position.y, p.position.z);
-  T.linear() = Eigen::Quaterniond(p.rotation.w, p.rotation.x, p.rotation.y, p.rotation.z)
-                   .normalized()
-                   .toRotationMatrix();
-  return T;
 }
 
 std::string num(double v) {
@@ -254,56 +209,34 @@ std::string calibrationYaml(const CalibrationResult& r, const CalibrationParamet
 
 void writeCalibrationYaml(const std::string& path, const CalibrationResult& r,
                           const CalibrationParameters& prior, const CalibrationFileInfo& info) {
-  std::ofstream f(path);
-  if (!f) throw std::runtime_error("cannot write '" + path + "'");
-  f << calibrationYaml(r, prior, info);
-  if (!f) throw std::runtime_error("error writing '" + path + "'");
+  writeFileAtomic(path, calibrationYaml(r, prior, info));
 }
 
-CalibrationParameters parseCalibrationParameters(const std::string& text,
-                                                 const CalibrationParameters& defaults,
-                                                 const std::string& src, double* wheel_offset) {
-  YAML::Node root;
-  try {
-    root = YAML::Load(text);
-  } catch (const YAML::Exception& e) {
-    throw std::runtime_error(src + ": not valid YAML: " + e.what());
-  }
-  if (!root.IsMap()) throw std::runtime_error(src + ": expected a map at the top level");
+CalibrationParameters fromCalibrationFile(const CalibrationFile& f, const CalibrationParameters& defaults,
+                                          double* wheel_offset) {
   CalibrationParameters p = defaults;
-  if (root["nav_laser"]) p.nav_laser = mountOf(root["nav_laser"], p.nav_laser, src, "nav_laser");
-  if (root["gimbal_base"]) p.gimbal_base = mountOf(root["gimbal_base"], p.gimbal_base, src, "gimbal_base");
-  if (root["gimbal_zero_offset"])
-    p.gimbal_zero_offset = scalarValue(root["gimbal_zero_offset"], src, "gimbal_zero_offset");
-  if (wheel_offset) *wheel_offset = 0;
-  if (const YAML::Node t = root["time_offsets"]) {
-    if (!t.IsMap()) throw std::runtime_error(where(t, src, "time_offsets") + " must be a map");
-    if (t["nav_scan"]) p.time_offset_nav_scan = scalarValue(t["nav_scan"], src, "time_offsets.nav_scan");
-    if (t["velodyne_points"])
-      p.time_offset_lidar = scalarValue(t["velodyne_points"], src, "time_offsets.velodyne_points");
-    if (t["gimbal"]) p.time_offset_gimbal = scalarValue(t["gimbal"], src, "time_offsets.gimbal");
-    if (t["wheel_odom"] && wheel_offset)
-      *wheel_offset = scalarValue(t["wheel_odom"], src, "time_offsets.wheel_odom");
-  }
-  if (const YAML::Node w = root["wheel"]) {
-    if (!w.IsMap()) throw std::runtime_error(where(w, src, "wheel") + " must be a map");
-    if (w["left_radius_scale"])
-      p.left_radius_scale = scalarValue(w["left_radius_scale"], src, "wheel.left_radius_scale");
-    if (w["right_radius_scale"])
-      p.right_radius_scale = scalarValue(w["right_radius_scale"], src, "wheel.right_radius_scale");
-    if (w["track_scale"]) p.track_scale = scalarValue(w["track_scale"], src, "wheel.track_scale");
-  }
+  p.nav_laser = f.mountOr("nav_laser", p.nav_laser);
+  p.gimbal_base = f.mountOr("gimbal_base", p.gimbal_base);
+  if (f.gimbal_zero_offset) p.gimbal_zero_offset = *f.gimbal_zero_offset;
+  p.time_offset_nav_scan = f.timeOffset("nav_scan", p.time_offset_nav_scan);
+  p.time_offset_lidar = f.timeOffset("velodyne_points", p.time_offset_lidar);
+  p.time_offset_gimbal = f.timeOffset("gimbal", p.time_offset_gimbal);
+  if (wheel_offset) *wheel_offset = f.timeOffset("wheel_odom", 0.0);
+  // A scale absent from the file is 1 there, which means "not given": keep the default.
+  if (f.left_radius_scale != 1) p.left_radius_scale = f.left_radius_scale;
+  if (f.right_radius_scale != 1) p.right_radius_scale = f.right_radius_scale;
+  if (f.track_scale != 1) p.track_scale = f.track_scale;
   return p;
 }
 
-CalibrationParameters readCalibrationParameters(const std::string& path,
-                                                const CalibrationParameters& defaults,
+CalibrationParameters parseCalibrationParameters(const std::string& text, const CalibrationParameters& defaults,
+                                                 const std::string& src, double* wheel_offset) {
+  return fromCalibrationFile(CalibrationFile::parse(text, src), defaults, wheel_offset);
+}
+
+CalibrationParameters readCalibrationParameters(const std::string& path, const CalibrationParameters& defaults,
                                                 double* wheel_offset) {
-  std::ifstream f(path);
-  if (!f) throw std::runtime_error("cannot read '" + path + "'");
-  std::stringstream ss;
-  ss << f.rdbuf();
-  return parseCalibrationParameters(ss.str(), defaults, path, wheel_offset);
+  return fromCalibrationFile(CalibrationFile::load(path), defaults, wheel_offset);
 }
 
 std::string calibratedUrdf(const std::string& urdf_xml, const CalibrationParameters& p,
@@ -330,7 +263,7 @@ std::string calibratedUrdf(const std::string& urdf_xml, const CalibrationParamet
        << gimbal_base_joint->name << "' carry the estimated mounts";
   if (gimbal_joint && bake_zero_offset && p.gimbal_zero_offset != 0) {
     // origin * Rot(axis, reading) must equal origin0 * Rot(axis, reading - zero).
-    Eigen::Isometry3d O = fromUrdf(gimbal_joint->parent_to_joint_origin_transform);
+    Eigen::Isometry3d O = poseFromUrdf(gimbal_joint->parent_to_joint_origin_transform);
     const Eigen::Vector3d axis(gimbal_joint->axis.x, gimbal_joint->axis.y, gimbal_joint->axis.z);
     O.rotate(Eigen::AngleAxisd(-p.gimbal_zero_offset, axis.normalized()));
     gimbal_joint->parent_to_joint_origin_transform = toUrdf(O);

@@ -142,7 +142,7 @@ double CalibrationFrontEnd::gimbalReadingAt(double t) const {
   return a.angle + u * (b.angle - a.angle);
 }
 
-void CalibrationFrontEnd::addNavScan(const odometry::LaserScan2D& scan) {
+void CalibrationFrontEnd::addNavScan(const LaserScan2D& scan) {
   if (!options_.use_nav) return;
   ++stats_.scans;
   const odometry::NavOdometryResult r = nav_.process(scan);
@@ -227,7 +227,7 @@ void CalibrationFrontEnd::navSecondPass(const PendingScan* before, const Pending
   addNavSample(r, scan.scan);
 }
 
-void CalibrationFrontEnd::addNavSample(const odometry::NavOdometryResult& r, const odometry::LaserScan2D& scan) {
+void CalibrationFrontEnd::addNavSample(const odometry::NavOdometryResult& r, const LaserScan2D& scan) {
   (void)scan;
   OdometrySample s;
   s.stamp = r.stamp;

@@ -13,7 +13,6 @@ namespace robobim {
 namespace calibration {
 namespace {
 
-double sinc(double h) { return std::abs(h) < 1e-4 ? 1.0 - h * h / 6.0 : std::sin(h) / h; }
 
 // Axis scatter of the rotations of A: eigenvalues of sum w a a^T, normalised.
 void axisSpread(const std::vector<MotionPair>& pairs, double* s2, double* s3) {

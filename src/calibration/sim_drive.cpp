@@ -103,7 +103,7 @@ SimDriveResult runSimulatedCalibrationDrive(const SimDriveConfig& cfg, const Fro
   o.wheel_odom = [&](const sim::WheelOdomSample& s) { fe.addWheel(s.stamp, s.pose.x, s.pose.y, s.pose.yaw); };
   o.joint_state = [&](const sim::GimbalSample& s) { fe.addGimbal(s.stamp, s.state.measured_angle); };
   o.nav_scan = [&](const sim::NavScan& s) {
-    odometry::LaserScan2D l;
+    LaserScan2D l;
     l.stamp = s.stamp;
     l.angle_min = s.angle_min;
     l.angle_increment = s.angle_increment;

@@ -13,7 +13,6 @@ namespace robobim {
 namespace calibration {
 namespace {
 
-double sinc(double h) { return std::abs(h) < 1e-4 ? 1.0 - h * h / 6.0 : std::sin(h) / h; }
 
 // Arc step (ds, dphi) as a planar increment.
 Eigen::Vector3d arcStep(double ds, double dphi) {

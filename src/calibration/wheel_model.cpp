@@ -12,7 +12,6 @@ namespace calibration {
 namespace {
 
 // sin(h)/h and its derivative, with series near 0.
-double sinc(double h) { return std::abs(h) < 1e-4 ? 1.0 - h * h / 6.0 : std::sin(h) / h; }
 double sincDerivative(double h) {
   return std::abs(h) < 1e-4 ? -h / 3.0 : (h * std::cos(h) - std::sin(h)) / (h * h);
 }

@@ -8,6 +8,7 @@ add_library(robobim_common
   yaml_reader.cpp
   calibration_file.cpp
   occupancy_grid.cpp
+  cloud_io.cpp
 )
 target_include_directories(robobim_common SYSTEM PRIVATE ${urdfdom_INCLUDE_DIRS} ${YAML_CPP_INCLUDE_DIR})
 target_link_libraries(robobim_common ${urdfdom_LIBRARIES} ${YAML_CPP_LIBRARIES})
@@ -18,13 +19,8 @@ install(TARGETS robobim_common
 if(CATKIN_ENABLE_TESTING)
   robobim_add_gtest(test_pose_buffer ${PROJECT_SOURCE_DIR}/test/unit/test_pose_buffer.cpp
                     LIBS robobim_common)
+  robobim_add_gtest(test_common_files ${PROJECT_SOURCE_DIR}/test/unit/test_common_files.cpp
+                    LIBS robobim_common)
 endif()
-
-add_library(robobim_common_nodelets joint_sweep_nodelet.cpp)
-target_link_libraries(robobim_common_nodelets ${catkin_LIBRARIES})
-add_dependencies(robobim_common_nodelets ${catkin_EXPORTED_TARGETS})
-install(TARGETS robobim_common_nodelets
-  ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
-  LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION})
 
 robobim_add_bench(urdf ${PROJECT_SOURCE_DIR}/bench/src/bench_urdf.cpp LIBS robobim_common ${urdfdom_LIBRARIES})

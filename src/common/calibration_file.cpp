@@ -4,6 +4,7 @@
 #include "robobim/common/robot_model.h"
 #include "robobim/common/yaml_reader.h"
 
+#include <cmath>
 #include <iomanip>
 #include <sstream>
 #include <stdexcept>
@@ -18,13 +19,26 @@ bool isReportSection(const std::string& key) {
   return key == "prior" || key == "data" || key == "observability" || key == "verdict" || key == "solver";
 }
 
+// A 1-sigma as calibrate writes it: a number, possibly .nan or .inf where
+// the covariance is not defined (then not kept).
+void sigma(const YamlReader& r, const YAML::Node& n, const std::string& entry, std::map<std::string, double>* out) {
+  if (n.IsNull()) return;
+  double v;
+  try {
+    v = n.as<double>();
+  } catch (const YAML::Exception&) {
+    r.fail(n, entry, "'" + n.Scalar() + "' is not a number");
+  }
+  if (std::isfinite(v)) (*out)[entry] = v;
+}
+
 // A scalar is a number or {value: v, sigma: s, observable: b}.
 double scalar(const YamlReader& r, const YAML::Node& n, const std::string& entry,
               std::map<std::string, double>* sigmas) {
   if (n.IsMap()) {
     r.checkKeys(n, entry, {"value", "sigma", "observable"});
     if (!n["value"]) r.fail(n, entry, "missing key 'value'");
-    if (n["sigma"] && !n["sigma"].IsNull()) (*sigmas)[entry] = r.number(n["sigma"], entry + ".sigma");
+    if (n["sigma"]) sigma(r, n["sigma"], entry, sigmas);
     if (n["observable"]) r.boolean(n["observable"], entry + ".observable");
     return r.number(n["value"], entry);
   }
@@ -54,7 +68,7 @@ CalibrationFile::Mount mount(const YamlReader& r, const YAML::Node& node, const 
   if (const YAML::Node s = node["sigma"]) {
     r.checkKeys(s, key + ".sigma", {"x", "y", "z", "roll", "pitch", "yaw"});
     for (const char* a : kAxes)
-      if (s[a] && !s[a].IsNull()) (*sigmas)[key + "." + a] = r.number(s[a], key + ".sigma." + a);
+      if (s[a]) sigma(r, s[a], key + "." + a, sigmas);
   }
   if (const YAML::Node o = node["observable"]) r.checkKeys(o, key + ".observable", {"x", "y", "z", "roll", "pitch", "yaw"});
   return m;

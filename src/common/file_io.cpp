@@ -66,10 +66,6 @@ std::string readFile(const std::string& path, const std::string& what, uint64_t 
   return content;
 }
 
-std::string readFile(const std::string& path, const std::string& what) {
-  return readFile(path, what, UINT64_MAX);
-}
-
 void writeFileAtomic(const std::string& path, const std::string& content) {
   AtomicFileWriter w(path);
   w.stream().write(content.data(), static_cast<std::streamsize>(content.size()));

@@ -7,6 +7,7 @@ add_library(robobim_deskew
   motion_model.cpp
   deskewer.cpp
   cloud_accumulator.cpp
+  sweep_pipeline.cpp
 )
 target_include_directories(robobim_deskew SYSTEM PRIVATE ${YAML_CPP_INCLUDE_DIR})
 target_link_libraries(robobim_deskew robobim_common ${YAML_CPP_LIBRARIES})
@@ -48,8 +49,8 @@ robobim_add_bench(deskew_accuracy ${PROJECT_SOURCE_DIR}/bench/src/bench_deskew_a
                   LIBS robobim_deskew robobim_deskew_testing robobim_sim)
 
 add_library(robobim_deskew_nodelet deskew_nodelet.cpp cloud_accumulator_nodelet.cpp)
-target_include_directories(robobim_deskew_nodelet SYSTEM PRIVATE ${YAML_CPP_INCLUDE_DIR})
-target_link_libraries(robobim_deskew_nodelet robobim_deskew ${catkin_LIBRARIES} ${YAML_CPP_LIBRARIES})
+
+target_link_libraries(robobim_deskew_nodelet robobim_deskew robobim_ros ${catkin_LIBRARIES})
 add_dependencies(robobim_deskew_nodelet ${catkin_EXPORTED_TARGETS} ${PROJECT_NAME}_gencfg)
 install(TARGETS robobim_deskew_nodelet
   ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
@@ -68,7 +69,7 @@ endif()
 
 # Benchmark tool nodelet (robobim/DeskewLatencyProbe, scripts/bench deskew).
 add_library(robobim_deskew_bench_nodelets latency_probe_nodelet.cpp)
-target_link_libraries(robobim_deskew_bench_nodelets robobim_deskew_testing robobim_deskew ${catkin_LIBRARIES})
+target_link_libraries(robobim_deskew_bench_nodelets robobim_deskew_testing robobim_deskew robobim_ros ${catkin_LIBRARIES})
 add_dependencies(robobim_deskew_bench_nodelets ${catkin_EXPORTED_TARGETS})
 install(TARGETS robobim_deskew_bench_nodelets
   ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}

@@ -74,75 +74,12 @@ void CloudAccumulator::clear() {
   added_ = refused_ = 0;
 }
 
-namespace {
-
-void writeBinary(std::ofstream& f, const std::vector<CloudAccumulator::Point>& pts) {
-  static_assert(sizeof(CloudAccumulator::Point) == 16, "x y z intensity float32");
-  f.write(reinterpret_cast<const char*>(pts.data()), static_cast<std::streamsize>(pts.size() * 16));
-}
-
-std::ofstream openOut(const std::string& path) {
-  std::ofstream f(path, std::ios::binary | std::ios::trunc);
-  if (!f) throw std::runtime_error("cannot write '" + path + "'");
-  return f;
-}
-
-// Binary payload after a text header ending with `end_marker\n`.
-std::vector<CloudAccumulator::Point> readAfterHeader(const std::string& path, const std::string& end_marker,
-                                                     const std::string& count_key) {
-  std::ifstream f(path, std::ios::binary);
-  if (!f) throw std::runtime_error("cannot open '" + path + "'");
-  std::string line;
-  size_t n = 0;
-  bool found = false;
-  while (std::getline(f, line)) {
-    std::istringstream ls(line);
-    std::string a, b;
-    ls >> a;
-    if (a == count_key.substr(0, count_key.find(' '))) {
-      if (count_key.find(' ') != std::string::npos) ls >> b;  // "element vertex"
-      ls >> n;
-    }
-    if (line.rfind(end_marker, 0) == 0) {
-      found = true;
-      break;
-    }
-  }
-  if (!found) throw std::runtime_error(path + ": no '" + end_marker + "' header line");
-  std::vector<CloudAccumulator::Point> pts(n);
-  f.read(reinterpret_cast<char*>(pts.data()), static_cast<std::streamsize>(n * 16));
-  if (static_cast<size_t>(f.gcount()) != n * 16) throw std::runtime_error(path + ": truncated data");
-  return pts;
-}
-
-}  // namespace
-
 void CloudAccumulator::writePly(const std::string& path) const {
-  const std::vector<Point> pts = points();
-  std::ofstream f = openOut(path);
-  f << "ply\nformat binary_little_endian 1.0\ncomment RoboBIM accumulated deskewed cloud, frame map, voxel "
-    << voxel_ << " m\nelement vertex " << pts.size()
-    << "\nproperty float x\nproperty float y\nproperty float z\nproperty float intensity\nend_header\n";
-  writeBinary(f, pts);
-  if (!f) throw std::runtime_error("cannot write '" + path + "'");
+  writePlyXYZI(path, points(), "RoboBIM accumulated deskewed cloud, frame map, voxel " + std::to_string(voxel_) + " m");
 }
 
 void CloudAccumulator::writePcd(const std::string& path) const {
-  const std::vector<Point> pts = points();
-  std::ofstream f = openOut(path);
-  f << "# .PCD v0.7 - RoboBIM accumulated deskewed cloud (frame map)\nVERSION 0.7\n"
-    << "FIELDS x y z intensity\nSIZE 4 4 4 4\nTYPE F F F F\nCOUNT 1 1 1 1\nWIDTH " << pts.size()
-    << "\nHEIGHT 1\nVIEWPOINT 0 0 0 1 0 0 0\nPOINTS " << pts.size() << "\nDATA binary\n";
-  writeBinary(f, pts);
-  if (!f) throw std::runtime_error("cannot write '" + path + "'");
-}
-
-std::vector<CloudAccumulator::Point> readPly(const std::string& path) {
-  return readAfterHeader(path, "end_header", "element vertex");
-}
-
-std::vector<CloudAccumulator::Point> readPcd(const std::string& path) {
-  return readAfterHeader(path, "DATA binary", "POINTS");
+  writePcdXYZI(path, points(), "RoboBIM accumulated deskewed cloud (frame map)");
 }
 
 }  // namespace deskew

@@ -4,9 +4,9 @@
 // someone subscribes, the map is published on mapping/cloud every
 // ~publish_interval seconds (rviz's "Accumulated scan").
 #include "robobim/deskew/cloud_accumulator.h"
-#include "robobim/common/cloud_fields.h"
+#include "robobim/ros/parameters.h"
+#include "robobim/ros/point_cloud.h"
 
-#include <diagnostic_updater/diagnostic_updater.h>
 #include <nodelet/nodelet.h>
 #include <pluginlib/class_list_macros.hpp>
 #include <ros/ros.h>
@@ -66,10 +66,8 @@ class CloudAccumulatorNodelet : public nodelet::Nodelet {
       std::lock_guard<std::mutex> l(mutex_);
       drain();
     });
-    updater_.reset(new diagnostic_updater::Updater(nh, pnh, getName()));
-    updater_->setHardwareID("cloud_accumulator");
-    updater_->add("CloudAccumulator", this, &CloudAccumulatorNodelet::diagnose);
-    diag_timer_ = nh.createTimer(ros::Duration(1.0), [this](const ros::TimerEvent&) { updater_->update(); });
+    diagnostics_ = ros_adapter::makeDiagnostics(nh, pnh, getName(), "cloud_accumulator");
+    diagnostics_.updater->add("CloudAccumulator", this, &CloudAccumulatorNodelet::diagnose);
     NODELET_INFO("CloudAccumulator: %s -> %s, voxel %.3f m, at most %d points%s%s", sub_.getTopic().c_str(),
                  map_frame_.c_str(), voxel, max_points, ply_path_.empty() ? "" : ", writes ",
                  ply_path_.c_str());
@@ -78,9 +76,10 @@ class CloudAccumulatorNodelet : public nodelet::Nodelet {
   void onCloud(const sensor_msgs::PointCloud2ConstPtr& c) {
     std::lock_guard<std::mutex> l(mutex_);
     if (received_++ % every_n_ != 0) return;
-    const std::string err = checkCloudFields(*c, {"x", "y", "z"});
-    if (!err.empty()) {
-      NODELET_ERROR_THROTTLE(5.0, "CloudAccumulator: %s; cloud ignored", err.c_str());
+    const ros_adapter::CloudView view(*c, {{"x", ros_adapter::kFloat32}, {"y", ros_adapter::kFloat32},
+                                           {"z", ros_adapter::kFloat32}});
+    if (!view.ok()) {
+      NODELET_ERROR_THROTTLE(5.0, "CloudAccumulator: %s; cloud ignored", view.error().c_str());
       ++rejected_;
       return;
     }
@@ -109,14 +108,15 @@ class CloudAccumulatorNodelet : public nodelet::Nodelet {
         pending_.pop_front();
         continue;
       }
-      const int intensity = findField(*c, "intensity") &&
-                                    findField(*c, "intensity")->datatype == sensor_msgs::PointField::FLOAT32
-                                ? static_cast<int>(findField(*c, "intensity")->offset)
-                                : -1;
+      namespace ra = ros_adapter;
+      const ra::CloudView v(*c, {{"x", ra::kFloat32}, {"y", ra::kFloat32}, {"z", ra::kFloat32},
+                                 {"intensity", ra::kAnyNumeric, false}});
+      const ra::CloudField* in = v.field("intensity");
+      const int intensity = in && in->datatype == sensor_msgs::PointField::FLOAT32 ? static_cast<int>(in->offset) : -1;
       for (uint32_t row = 0; row < c->height; ++row)
         map_->add(c->data.data() + static_cast<size_t>(row) * c->row_step, c->width, c->point_step,
-                  findField(*c, "x")->offset, findField(*c, "y")->offset, findField(*c, "z")->offset,
-                  intensity, tf2::transformToEigen(tf));
+                  v.field("x")->offset, v.field("y")->offset, v.field("z")->offset, intensity,
+                  tf2::transformToEigen(tf));
       ++clouds_;
       if (map_->full() && !warned_full_) {
         NODELET_WARN("CloudAccumulator: map holds max_points = %zu voxels; new voxels are refused", map_->size());
@@ -136,18 +136,7 @@ class CloudAccumulatorNodelet : public nodelet::Nodelet {
     }
     m->header.stamp = ros::Time::now();
     m->header.frame_id = map_frame_;
-    m->height = 1;
-    m->width = static_cast<uint32_t>(pts.size());
-    const char* names[] = {"x", "y", "z", "intensity"};
-    for (uint32_t i = 0; i < 4; ++i) {
-      sensor_msgs::PointField f;
-      f.name = names[i], f.offset = 4 * i, f.datatype = sensor_msgs::PointField::FLOAT32, f.count = 1;
-      m->fields.push_back(f);
-    }
-    m->point_step = 16;
-    m->row_step = 16 * m->width;
-    m->is_dense = true;
-    m->data.resize(pts.size() * 16);
+    ros_adapter::setFloat32Layout(m.get(), {"x", "y", "z", "intensity"}, pts.size());
     std::memcpy(m->data.data(), pts.data(), m->data.size());
     map_pub_.publish(m);
   }
@@ -203,9 +192,9 @@ class CloudAccumulatorNodelet : public nodelet::Nodelet {
   ros::Subscriber sub_;
   ros::ServiceServer save_srv_;
   ros::Publisher map_pub_;
-  ros::Timer timer_, diag_timer_;
+  ros::Timer timer_;
   ros::WallTimer publish_timer_;
-  std::unique_ptr<diagnostic_updater::Updater> updater_;
+  ros_adapter::Diagnostics diagnostics_;
 };
 
 }  // namespace deskew

@@ -4,9 +4,12 @@
 // measures the wall time from publishing a cloud to receiving its deskewed
 // version (publisher -> deskew nodelet -> subscriber, zero copy). Writes a
 // JSON summary to ~result_file after ~clouds sweeps.
+#include "robobim/common/file_io.h"
 #include "robobim/common/robot_model.h"
 #include "robobim/deskew/sensor_chain.h"
 #include "robobim/deskew/synthetic_sweep.h"
+#include "robobim/ros/point_cloud.h"
+#include "robobim/ros/robot.h"
 
 #include <nav_msgs/Odometry.h>
 #include <nodelet/nodelet.h>
@@ -20,14 +23,14 @@
 #include <algorithm>
 #include <chrono>
 #include <cstring>
-#include <fstream>
+#include <sstream>
 #include <map>
 #include <mutex>
 
 namespace robobim {
 namespace deskew {
 
-class DeskewLatencyProbe : public nodelet::Nodelet {
+class DeskewLatencyProbeNodelet : public nodelet::Nodelet {
  private:
   static Eigen::Isometry3d base(double t) {
     const double v = 1.0, w = 0.5, yaw = w * t;
@@ -41,16 +44,14 @@ class DeskewLatencyProbe : public nodelet::Nodelet {
   void onInit() override {
     ros::NodeHandle& nh = getNodeHandle();
     ros::NodeHandle& pnh = getPrivateNodeHandle();
-    std::string urdf, robot_yaml, lidar_config;
-    pnh.param<std::string>("urdf_file", urdf, "");
-    pnh.param<std::string>("robot_yaml", robot_yaml, "");
+    std::string lidar_config;
     pnh.param<std::string>("lidar_config", lidar_config, "");
     pnh.param<std::string>("result_file", result_file_, "");
     pnh.param("clouds", clouds_, 100);
     double rate = 10.0;
     pnh.param("rate", rate, 10.0);
     try {
-      const RobotModel model = RobotModel::load(urdf, robot_yaml);
+      const RobotModel model = ros_adapter::loadRobotModel(nh, pnh);
       const SensorChain chain = SensorChain::fromRobotModel(model, "velodyne");
       const SyntheticSweep s = makeSweep(LidarTiming::fromYaml(lidar_config), boxRoom(-8, 12, -6, 7, 3), 0.0,
                                          [&](double t) { return base(t) * chain.baseTSensor(beta(t)); });
@@ -63,8 +64,8 @@ class DeskewLatencyProbe : public nodelet::Nodelet {
     odom_pub_ = nh.advertise<nav_msgs::Odometry>("odom", 100);
     joint_pub_ = nh.advertise<sensor_msgs::JointState>("gimbal/joint_states", 400);
     imu_pub_ = nh.advertise<sensor_msgs::Imu>("imu/data", 800);
-    sub_ = nh.subscribe("deskew/points", 4, &DeskewLatencyProbe::onDeskewed, this);
-    timer_ = nh.createWallTimer(ros::WallDuration(1.0 / rate), &DeskewLatencyProbe::tick, this);
+    sub_ = nh.subscribe("deskew/points", 4, &DeskewLatencyProbeNodelet::onDeskewed, this);
+    timer_ = nh.createWallTimer(ros::WallDuration(1.0 / rate), &DeskewLatencyProbeNodelet::tick, this);
     NODELET_INFO("DeskewLatencyProbe: %zu points per sweep, %d sweeps at %.1f Hz", points_.size(), clouds_, rate);
   }
 
@@ -106,21 +107,8 @@ class DeskewLatencyProbe : public nodelet::Nodelet {
     sensor_msgs::PointCloud2Ptr c(new sensor_msgs::PointCloud2);
     c->header.stamp = ros::Time(stamp);
     c->header.frame_id = "velodyne";
-    c->height = 1;
-    c->width = static_cast<uint32_t>(points_.size());
-    const std::pair<const char*, uint32_t> f[] = {{"x", 0}, {"y", 4}, {"z", 8}, {"intensity", 16}, {"time", 24}};
-    for (const auto& kv : f) {
-      sensor_msgs::PointField pf;
-      pf.name = kv.first, pf.offset = kv.second, pf.datatype = sensor_msgs::PointField::FLOAT32, pf.count = 1;
-      c->fields.push_back(pf);
-    }
-    sensor_msgs::PointField ring;
-    ring.name = "ring", ring.offset = kVelodyneRingOffset, ring.datatype = sensor_msgs::PointField::UINT16, ring.count = 1;
-    c->fields.push_back(ring);
-    c->point_step = 32;
-    c->row_step = 32 * c->width;
-    c->is_dense = true;
-    c->data.resize(points_.size() * 32);
+    // VelodynePoint is the Aligned PointXYZIRT record (ring at kVelodyneRingOffset).
+    ros_adapter::setXyzirtLayout(c.get(), ros_adapter::XyzirtLayout::Aligned, points_.size());
     std::memcpy(c->data.data(), points_.data(), c->data.size());
     ros::WallDuration(0.01).sleep();  // let the motion samples land first
     {
@@ -155,9 +143,10 @@ class DeskewLatencyProbe : public nodelet::Nodelet {
     NODELET_INFO("DeskewLatencyProbe: %zu clouds, latency median %.3f ms, p95 %.3f ms, max %.3f ms", v.size(),
                  median, p95, v.back());
     if (result_file_.empty()) return;
-    std::ofstream out(result_file_);
+    std::ostringstream out;
     out << "{\"clouds\": " << v.size() << ", \"points\": " << points_.size() << ", \"median_ms\": " << median
         << ", \"p95_ms\": " << p95 << ", \"min_ms\": " << v.front() << ", \"max_ms\": " << v.back() << "}\n";
+    writeFileAtomic(result_file_, out.str());
   }
 
   std::vector<VelodynePoint> points_;
@@ -176,4 +165,4 @@ class DeskewLatencyProbe : public nodelet::Nodelet {
 }  // namespace deskew
 }  // namespace robobim
 
-PLUGINLIB_EXPORT_CLASS(robobim::deskew::DeskewLatencyProbe, nodelet::Nodelet)
+PLUGINLIB_EXPORT_CLASS(robobim::deskew::DeskewLatencyProbeNodelet, nodelet::Nodelet)

@@ -8,11 +8,11 @@
 // robot's links and of the sensor in the cloud's frame over the revolution:
 // they come from TF at stamp + t for ~time_samples times t spanning the
 // points' time field, so a moving gimbal and a moving robot are handled.
-#include "robobim/common/robot_model.h"
 #include "robobim/filtering/filter_chain.h"
-#include "robobim/filtering/ros_conversions.h"
+#include "robobim/ros/parameters.h"
+#include "robobim/ros/point_cloud.h"
+#include "robobim/ros/robot.h"
 
-#include <diagnostic_updater/diagnostic_updater.h>
 #include <nodelet/nodelet.h>
 #include <pluginlib/class_list_macros.hpp>
 #include <ros/ros.h>
@@ -24,76 +24,19 @@
 
 #include <algorithm>
 #include <deque>
-#include <fstream>
 #include <memory>
 #include <sstream>
 
 namespace robobim {
+namespace filtering {
 
-namespace {
-
-filtering::ParamValue fromXmlRpc(XmlRpc::XmlRpcValue& v, const std::string& where, const std::string& key) {
-  using filtering::ParamValue;
-  switch (v.getType()) {
-    case XmlRpc::XmlRpcValue::TypeDouble: return ParamValue::num(static_cast<double>(v));
-    case XmlRpc::XmlRpcValue::TypeInt: return ParamValue::num(static_cast<int>(v));
-    case XmlRpc::XmlRpcValue::TypeBoolean: return ParamValue::flag(static_cast<bool>(v));
-    case XmlRpc::XmlRpcValue::TypeString: return ParamValue::str(static_cast<std::string>(v));
-    case XmlRpc::XmlRpcValue::TypeArray: {
-      std::vector<std::string> list;
-      for (int i = 0; i < v.size(); ++i) {
-        if (v[i].getType() != XmlRpc::XmlRpcValue::TypeString)
-          throw filtering::ConfigError(where + ": key '" + key + "' must be a list of strings");
-        list.push_back(static_cast<std::string>(v[i]));
-      }
-      return ParamValue::strings(list);
-    }
-    default:
-      throw filtering::ConfigError(where + ": key '" + key +
-                                   "' must be a number, bool, string or list of strings");
-  }
-}
-
-std::vector<filtering::StageConfig> chainFromXmlRpc(XmlRpc::XmlRpcValue& list) {
-  if (list.getType() != XmlRpc::XmlRpcValue::TypeArray)
-    throw filtering::ConfigError("~chain must be a list of stages");
-  std::vector<filtering::StageConfig> out;
-  for (int i = 0; i < list.size(); ++i) {
-    const std::string where = "filter stage " + std::to_string(i);
-    XmlRpc::XmlRpcValue& item = list[i];
-    if (item.getType() != XmlRpc::XmlRpcValue::TypeStruct)
-      throw filtering::ConfigError(where + ": must be a map with at least 'type'");
-    filtering::StageConfig cfg;
-    for (auto it = item.begin(); it != item.end(); ++it) {
-      if (it->first == "type" || it->first == "name") {
-        if (it->second.getType() != XmlRpc::XmlRpcValue::TypeString)
-          throw filtering::ConfigError(where + ": key '" + it->first + "' must be a string");
-        (it->first == "type" ? cfg.type : cfg.name) = static_cast<std::string>(it->second);
-      } else {
-        cfg.params[it->first] = fromXmlRpc(it->second, where, it->first);
-      }
-    }
-    if (cfg.type.empty()) throw filtering::ConfigError(where + ": key 'type' is missing");
-    out.push_back(cfg);
-  }
-  return out;
-}
-
-std::string readTextFile(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw std::runtime_error("cannot open '" + path + "'");
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
-
-}  // namespace
+namespace ra = ros_adapter;
 
 class FilterChainNodelet : public nodelet::Nodelet {
  private:
   struct Pending {
     sensor_msgs::PointCloud2ConstPtr msg;
-    std::shared_ptr<filtering::Cloud> cloud;
+    std::shared_ptr<Cloud> cloud;
     double span = 0;  // [s] largest point time
   };
   enum class TfStatus { Ok, Wait };
@@ -125,38 +68,31 @@ class FilterChainNodelet : public nodelet::Nodelet {
     retry_timer_ = nh.createWallTimer(ros::WallDuration(0.02), [this](const ros::WallTimerEvent&) {
       processPending();
     });
-    updater_.reset(new diagnostic_updater::Updater(nh, pnh, getName()));
-    updater_->setHardwareID("filter_chain");
-    updater_->add("filter chain", this, &FilterChainNodelet::diagnose);
-    diag_timer_ = nh.createWallTimer(ros::WallDuration(1.0), [this](const ros::WallTimerEvent&) {
-      updater_->update();
-    });
+    diagnostics_ = ra::makeDiagnostics(nh, pnh, getName(), "filter_chain");
+    diagnostics_.updater->add("filter chain", this, &FilterChainNodelet::diagnose);
   }
 
   bool loadChain(std::string* error) {
     ros::NodeHandle& pnh = getPrivateNodeHandle();
-    XmlRpc::XmlRpcValue list;
-    if (!pnh.getParam("chain", list)) {
+    const YAML::Node list = ra::paramAsYaml(pnh, "chain");
+    if (!list) {
       *error = "parameter ~chain is not set (load config/filter.yaml)";
       return false;
     }
     try {
-      const auto configs = chainFromXmlRpc(list);
+      const auto configs = parseChainYaml(YAML::Dump(list));
       std::unique_ptr<RobotModel> model;
-      const bool needs_model = std::any_of(configs.begin(), configs.end(), [](const filtering::StageConfig& c) {
+      const bool needs_model = std::any_of(configs.begin(), configs.end(), [](const StageConfig& c) {
         return c.type == "self_filter";
       });
-      if (needs_model) {
-        std::string urdf, robot_config, description_param;
-        pnh.param<std::string>("robot_description_param", description_param, "robot_description");
-        if (!getNodeHandle().getParam(description_param, urdf) && !ros::param::get(description_param, urdf))
-          throw filtering::ConfigError("self_filter needs the URDF in parameter '" + description_param + "'");
-        if (!pnh.getParam("robot_config", robot_config))
-          throw filtering::ConfigError("self_filter needs ~robot_config (path of config/robot.yaml)");
-        model.reset(new RobotModel(RobotModel::fromStrings(urdf, readTextFile(robot_config),
-                                                           description_param + " + " + robot_config)));
+      if (needs_model) {  // with ~calibration_file's mounts, like every nodelet
+        try {
+          model.reset(new RobotModel(ra::loadRobotModel(getNodeHandle(), pnh)));
+        } catch (const std::exception& e) {
+          throw ConfigError(std::string("self_filter needs the robot model: ") + e.what());
+        }
       }
-      filtering::FilterChain chain;
+      FilterChain chain;
       chain.configure(configs, model.get());
       chain_ = std::move(chain);
       configured_ = true;
@@ -180,8 +116,8 @@ class FilterChainNodelet : public nodelet::Nodelet {
     ++clouds_in_;
     Pending p;
     p.msg = msg;
-    p.cloud = std::make_shared<filtering::Cloud>();
-    const std::string err = filtering::fromRosCloud(*msg, p.cloud.get(), true);
+    p.cloud = std::make_shared<Cloud>();
+    const std::string err = ra::fromMsg(*msg, p.cloud.get(), true);
     if (!err.empty()) {
       ++dropped_malformed_;
       last_error_ = "malformed cloud: " + err;
@@ -208,14 +144,14 @@ class FilterChainNodelet : public nodelet::Nodelet {
   }
 
   // Tracks of the links and the sensor at the cloud's sample times.
-  TfStatus buildContext(const Pending& p, filtering::CloudContext* ctx, std::string* err) {
+  TfStatus buildContext(const Pending& p, CloudContext* ctx, std::string* err) {
     const std::string& frame = p.msg->header.frame_id;
     const int n = p.span > 0 ? time_samples_ : 1;
     std::vector<double> times;
     for (int k = 0; k < n; ++k) times.push_back(n == 1 ? 0.0 : p.span * k / (n - 1));
-    auto track = [&](const std::string& child, filtering::PoseTrack* out) {
+    auto track = [&](const std::string& child, PoseTrack* out) {
       if (child == frame) {
-        *out = filtering::PoseTrack(Eigen::Isometry3d::Identity());
+        *out = PoseTrack(Eigen::Isometry3d::Identity());
         return true;
       }
       for (double t : times) {
@@ -231,7 +167,7 @@ class FilterChainNodelet : public nodelet::Nodelet {
       return true;
     };
     for (const auto& link : chain_.requiredLinks()) {
-      filtering::PoseTrack t;
+      PoseTrack t;
       if (!track(link, &t)) return TfStatus::Wait;
       ctx->links[link] = t;
     }
@@ -244,7 +180,7 @@ class FilterChainNodelet : public nodelet::Nodelet {
   void processPending() {
     while (!pending_.empty()) {
       Pending& p = pending_.front();
-      filtering::CloudContext ctx;
+      CloudContext ctx;
       std::string err;
       const auto t0 = ros::WallTime::now();
       if (buildContext(p, &ctx, &err) == TfStatus::Wait) {
@@ -268,7 +204,7 @@ class FilterChainNodelet : public nodelet::Nodelet {
         pending_.pop_front();
         continue;
       }
-      filtering::toRosCloud(filtered_, p.msg->header, out.get());
+      ra::toMsg(filtered_, p.msg->header, out.get());
       pub_.publish(out);
       ++clouds_out_;
       last_stats_ = chain_.lastStats();
@@ -310,8 +246,8 @@ class FilterChainNodelet : public nodelet::Nodelet {
     stat.add("chain [ms]", total);
   }
 
-  filtering::FilterChain chain_;
-  filtering::Cloud filtered_;
+  FilterChain chain_;
+  Cloud filtered_;
   bool configured_ = false;
   std::string sensor_frame_;
   int time_samples_ = 5, max_pending_ = 20;
@@ -322,9 +258,9 @@ class FilterChainNodelet : public nodelet::Nodelet {
   ros::Publisher pub_;
   ros::Subscriber sub_;
   ros::ServiceServer reload_srv_;
-  ros::WallTimer retry_timer_, diag_timer_;
-  std::unique_ptr<diagnostic_updater::Updater> updater_;
-  std::vector<filtering::StageStats> last_stats_;
+  ros::WallTimer retry_timer_;
+  ra::Diagnostics diagnostics_;
+  std::vector<StageStats> last_stats_;
   std::vector<double> stage_ms_sum_;
   size_t stats_count_ = 0;
   size_t clouds_in_ = 0, clouds_out_ = 0, dropped_malformed_ = 0, dropped_tf_ = 0, dropped_error_ = 0,
@@ -333,6 +269,7 @@ class FilterChainNodelet : public nodelet::Nodelet {
   std::string last_error_;
 };
 
+}  // namespace filtering
 }  // namespace robobim
 
-PLUGINLIB_EXPORT_CLASS(robobim::FilterChainNodelet, nodelet::Nodelet)
+PLUGINLIB_EXPORT_CLASS(robobim::filtering::FilterChainNodelet, nodelet::Nodelet)

@@ -40,12 +40,13 @@ add_library(robobim_gimbal
   virtual_mcu.cpp)
 target_link_libraries(robobim_gimbal PUBLIC robobim_gimbal_protocol
                       PRIVATE robobim_gimbal_app robobim_gimbal_plant util pthread)
+target_include_directories(robobim_gimbal PRIVATE ${GIMBAL_FW}/control)
 install(TARGETS robobim_gimbal
   ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION})
 
-add_library(robobim_gimbal_nodelet gimbal_driver_nodelet.cpp)
-target_link_libraries(robobim_gimbal_nodelet robobim_gimbal robobim_common ${catkin_LIBRARIES})
+add_library(robobim_gimbal_nodelet gimbal_driver_nodelet.cpp joint_sweep_nodelet.cpp)
+target_link_libraries(robobim_gimbal_nodelet robobim_gimbal robobim_ros ${catkin_LIBRARIES})
 add_dependencies(robobim_gimbal_nodelet ${catkin_EXPORTED_TARGETS} ${PROJECT_NAME}_generate_messages_cpp)
 if(TARGET ${PROJECT_NAME}_gencfg)  # GimbalDriverConfig.h from cfg/GimbalDriver.cfg
   add_dependencies(robobim_gimbal_nodelet ${PROJECT_NAME}_gencfg)
@@ -69,6 +70,11 @@ if(CATKIN_ENABLE_TESTING)
                     ${GIMBAL_FW}/tests/golden.c
                     LIBS robobim_gimbal robobim_gimbal_protocol)
   target_include_directories(test_gimbal_protocol PRIVATE ${GIMBAL_FW}/tests)
+  robobim_add_gtest(test_gimbal_faults ${PROJECT_SOURCE_DIR}/test/unit/test_gimbal_faults.cpp
+                    LIBS robobim_gimbal robobim_gimbal_control ROS)
+  if(TARGET test_gimbal_faults)
+    add_dependencies(test_gimbal_faults ${PROJECT_NAME}_generate_messages_cpp)
+  endif()
   robobim_add_gtest(test_gimbal_clock_sync ${PROJECT_SOURCE_DIR}/test/unit/test_gimbal_clock_sync.cpp
                     LIBS robobim_gimbal)
   robobim_add_gtest(test_gimbal_link ${PROJECT_SOURCE_DIR}/test/unit/test_gimbal_link.cpp

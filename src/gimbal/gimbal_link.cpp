@@ -1,5 +1,8 @@
 #include "robobim/gimbal/gimbal_link.h"
 
+#include <cmath>
+#include <sstream>
+
 #include <poll.h>
 #include <sys/eventfd.h>
 #include <unistd.h>
@@ -581,6 +584,89 @@ void GimbalLink::run() {
     timers(now);
     if (port_.isOpen()) flushTx();
   }
+}
+
+std::vector<std::pair<std::string, std::string>> linkReport(const LinkStats& s, const McuInfo& info) {
+  auto n = [](double v) {
+    std::ostringstream o;
+    o << v;
+    return o.str();
+  };
+  std::vector<std::pair<std::string, std::string>> r = {
+      {"lines received", n(s.rx_lines)},
+      {"invalid lines from MCU", n(s.rx_invalid)},
+      {"MCU crc errors", n(s.mcu_errors[GP_ERR_CRC])},
+      {"MCU parse errors", n(s.mcu_errors[GP_ERR_PARSE])},
+      {"MCU range errors", n(s.mcu_errors[GP_ERR_RANGE])},
+      {"MCU state errors", n(s.mcu_errors[GP_ERR_STATE])},
+      {"MCU version errors", n(s.mcu_errors[GP_ERR_VERSION])},
+      {"MCU timeout events", n(s.mcu_errors[GP_ERR_TIMEOUT])},
+      {"acks", n(s.acks)},
+      {"ack timeouts", n(s.ack_timeouts)},
+      {"commands failed", n(s.commands_failed)},
+      {"commands dropped", n(s.commands_dropped)},
+      {"link losses", n(s.link_losses)},
+      {"MCU resets seen", n(s.mcu_resets)},
+      {"clock drift [ppm]", n(s.clock_drift * 1e6)},
+      {"clock sync points", n(s.clock_points)},
+      {"stamps held monotonic", n(s.stamps_held)},
+      {"stamps clamped to arrival", n(s.stamps_clamped)}};
+  if (info.valid) {
+    r.emplace_back("firmware", info.fw + " (" + info.hw + ")");
+    r.emplace_back("reset cause", info.reset_cause);
+    r.emplace_back("MCU clock", info.clock);
+    r.emplace_back("loop rates [Hz]", std::to_string(info.inner_hz) + " / " + std::to_string(info.outer_hz));
+  }
+  return r;
+}
+
+std::vector<std::pair<std::string, std::string>> controllerReport(const StatusSample& s) {
+  auto n = [](double v) {
+    std::ostringstream o;
+    o << v;
+    return o.str();
+  };
+  static const char* const modes[] = {"DISABLED", "HOLD", "ANGLE", "VELOCITY", "SWEEP"};
+  return {{"mode", s.mode < 5 ? modes[s.mode] : "?"},
+          {"armed", s.armed ? "True" : "False"},
+          {"angle [deg]", n(s.angle * 180.0 / M_PI)},
+          {"angle setpoint [deg]", n(s.angle_setpoint * 180.0 / M_PI)},
+          {"velocity [deg/s]", n(s.velocity * 180.0 / M_PI)},
+          {"motor command", n(s.motor_command)},
+          {"faults", faultNames(s.faults)},
+          {"fault bits", n(s.faults)},
+          {"reset cause", s.reset_cause}};
+}
+
+std::string DriverConfig::validate() const {
+  if (telemetry_rate < 1 || telemetry_rate > 1000) return "telemetry_rate must be in [1, 1000] Hz";
+  if (!(keepalive_rate > 0)) return "keepalive_rate must be > 0";
+  if (!(command_timeout >= 0.01 && command_timeout <= 60)) return "command_timeout must be in [0.01, 60] s";
+  if (!(hold_timeout >= 0 && hold_timeout <= 60)) return "hold_timeout must be in [0, 60] s";
+  if (command_timeout < 2.5 / keepalive_rate)
+    return "command_timeout must exceed 2.5 keepalive periods (keepalive_rate)";
+  if (!(link_down_status_rate > 0)) return "link_down_status_rate must be > 0";
+  return "";
+}
+
+LinkOptions DriverConfig::toLinkOptions() const {
+  LinkOptions o;
+  o.port = port;
+  o.baud = baud;
+  o.exclusive = exclusive;
+  o.telemetry_hz = static_cast<uint32_t>(telemetry_rate);
+  o.keepalive_period = 1.0 / keepalive_rate;
+  o.mcu_timeout_ms = static_cast<uint32_t>(std::lround(command_timeout * 1000));
+  o.mcu_hold_ms = static_cast<uint32_t>(std::lround(hold_timeout * 1000));
+  o.link_timeout = link_timeout;
+  o.reopen_interval = reopen_interval;
+  o.ack_timeout = ack_timeout;
+  o.clock.window = clock_window;
+  o.clock.link_latency = link_latency;
+  o.clock.max_drift = clock_max_drift;
+  o.max_acceleration = static_cast<float>(max_acceleration);
+  o.zero_offset = static_cast<float>(zero_offset);
+  return o;
 }
 
 }  // namespace gimbal

@@ -1,5 +1,7 @@
 #include "robobim/gimbal/protocol.h"
 
+#include "gimbal_control.h"
+
 namespace robobim {
 namespace gimbal {
 
@@ -64,21 +66,23 @@ gp_msg makeMode(uint8_t mode, float angle, float velocity, float lo, float hi, f
 }
 
 std::string faultNames(uint32_t f) {
-  static const char* const names[] = {"command_timeout", "hard_limit",   "encoder_jump",
-                                      "encoder_stale",   "watchdog_reset", "control_overrun",
-                                      "clock_fallback",  "internal",     "align_failed"};
+  struct Name {
+    uint32_t mask;
+    const char* name;
+  };
+#define ROBOBIM_FAULT_NAME(mask, name) {mask, name},
+  static const Name names[] = {GC_FAULT_LIST(ROBOBIM_FAULT_NAME){kFaultLinkDown, "link_down"},
+                               {kFaultVersionMismatch, "version_mismatch"}};
+#undef ROBOBIM_FAULT_NAME
   std::string out;
   for (unsigned i = 0; i < 32; ++i) {
-    if (!(f & (1u << i))) continue;
+    const uint32_t bit = 1u << i;
+    if (!(f & bit)) continue;
     if (!out.empty()) out += ",";
-    if (i < sizeof(names) / sizeof(names[0]))
-      out += names[i];
-    else if (i == 16)
-      out += "link_down";
-    else if (i == 17)
-      out += "version_mismatch";
-    else
-      out += "bit" + std::to_string(i);
+    const char* name = nullptr;
+    for (const Name& n : names)
+      if (n.mask == bit) name = n.name;
+    out += name ? std::string(name) : "bit" + std::to_string(i);
   }
   return out;
 }

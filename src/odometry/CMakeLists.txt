@@ -23,7 +23,7 @@ endif()
 # robobim/GimbalLidarOdometry (deskew/points_base or velodyne_points + joint
 # states -> /gimbal_lidar_odom).
 add_library(robobim_odometry_nodelets nav_lidar_odometry_nodelet.cpp gimbal_lidar_odometry_nodelet.cpp)
-target_link_libraries(robobim_odometry_nodelets robobim_odometry robobim_common ${catkin_LIBRARIES})
+target_link_libraries(robobim_odometry_nodelets robobim_odometry robobim_ros ${catkin_LIBRARIES})
 install(TARGETS robobim_odometry_nodelets
   ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION})

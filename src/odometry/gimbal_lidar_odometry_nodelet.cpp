@@ -11,18 +11,19 @@
 //   raw       subscribes `velodyne_points` (fields x y z time) and
 //             `gimbal/joint_states`: every point is moved into the gimbal's
 //             parent link (gimbal_base) with the encoder angle at its firing
-//             time (URDF from robot_description or ~urdf_file + ~robot_yaml),
+//             time (the robot model from robot_description or ~urdf_file,
+//             ~robot_config and ~calibration_file),
 //             then deskewed at constant velocity and registered (gimbal held
 //             or sweeping). The pose is that of the gimbal's parent link.
 // A rejected sweep is logged (throttled), counted in the diagnostics and
 // skipped; the odometry keeps its state.
-#include "robobim/common/cloud_fields.h"
 #include "robobim/common/pose_buffer.h"
-#include "robobim/common/robot_model.h"
 #include "robobim/odometry/gimbal_lidar_odometry.h"
+#include "robobim/ros/conversions.h"
+#include "robobim/ros/parameters.h"
+#include "robobim/ros/point_cloud.h"
+#include "robobim/ros/robot.h"
 
-#include <diagnostic_updater/diagnostic_updater.h>
-#include <geometry_msgs/TransformStamped.h>
 #include <nav_msgs/Odometry.h>
 #include <nodelet/nodelet.h>
 #include <pluginlib/class_list_macros.hpp>
@@ -33,81 +34,36 @@
 
 #include <chrono>
 #include <cmath>
-#include <cstring>
-#include <fstream>
 #include <memory>
 #include <mutex>
-#include <sstream>
 
 namespace robobim {
+namespace odometry {
 
-namespace {
-
-std::string readFile(const std::string& path) {
-  std::ifstream f(path);
-  if (!f) throw std::runtime_error("cannot read " + path);
-  std::stringstream s;
-  s << f.rdbuf();
-  return s.str();
-}
-
-// Float32 field reader; NaN when absent.
-struct FieldReader {
-  int offset = -1;
-  explicit FieldReader(const sensor_msgs::PointCloud2& c, const char* name) {
-    const sensor_msgs::PointField* f = findField(c, name);
-    if (f && f->datatype == sensor_msgs::PointField::FLOAT32) offset = static_cast<int>(f->offset);
-  }
-  float at(const uint8_t* p) const {
-    if (offset < 0) return std::numeric_limits<float>::quiet_NaN();
-    float v;
-    std::memcpy(&v, p + offset, sizeof v);
-    return v;
-  }
-};
-
-}  // namespace
+namespace ra = ros_adapter;
 
 class GimbalLidarOdometryNodelet : public nodelet::Nodelet {
  private:
   void onInit() override {
     ros::NodeHandle& nh = getNodeHandle();
     ros::NodeHandle& pnh = getPrivateNodeHandle();
-    odometry::GimbalOdometryOptions o;
-    pnh.param("min_range", o.min_range, o.min_range);
-    pnh.param("max_range", o.max_range, o.max_range);
-    pnh.param("voxel", o.voxel, o.voxel);
-    pnh.param("map_voxel", o.map_voxel, o.map_voxel);
-    pnh.param("max_iterations", o.max_iterations, o.max_iterations);
-    pnh.param("huber", o.huber, o.huber);
-    pnh.param("submap_keyframes", o.submap_keyframes, o.submap_keyframes);
-    pnh.param("keyframe_distance", o.keyframe_distance, o.keyframe_distance);
-    pnh.param("keyframe_angle", o.keyframe_angle, o.keyframe_angle);
-    pnh.param("min_points", o.min_points, o.min_points);
+    GimbalOdometryOptions o;
+    ra::loadConfig(pnh, &o);
     pnh.param<std::string>("input", input_, "deskewed");
     pnh.param<std::string>("odom_frame", odom_frame_, "gimbal_odom");
     pnh.param("publish_tf", publish_tf_, false);
     pnh.param("max_joint_extrapolation", max_joint_extrapolation_, 0.02);
-    updater_.reset(new diagnostic_updater::Updater(nh, pnh, getName()));
-    updater_->setHardwareID("gimbal_lidar_odometry");
-    updater_->add("gimbal LiDAR odometry", this, &GimbalLidarOdometryNodelet::diagnose);
+    diagnostics_ = ra::makeDiagnostics(nh, pnh, getName(), "gimbal_lidar_odometry");
+    diagnostics_.updater->add("gimbal LiDAR odometry", this, &GimbalLidarOdometryNodelet::diagnose);
     if (input_ == "deskewed") {
       o.deskew = false;  // robobim/Deskew did it with the per-point robot pose and gimbal angle
       sub_cloud_ = nh.subscribe("deskew/points_base", 5, &GimbalLidarOdometryNodelet::onCloud, this);
     } else if (input_ == "raw") {
       o.deskew = true;
-      std::string urdf_xml, urdf_file, robot_yaml;
-      pnh.param<std::string>("urdf_file", urdf_file, "");
-      pnh.param<std::string>("robot_yaml", robot_yaml, "");
       try {
-        std::string source = "robot_description";
-        if (!nh.getParam("robot_description", urdf_xml) || urdf_xml.empty()) {
-          if (urdf_file.empty()) throw std::runtime_error("neither robot_description nor ~urdf_file is set");
-          urdf_xml = readFile(urdf_file);
-          source = urdf_file;
-        }
-        if (robot_yaml.empty()) throw std::runtime_error("~robot_yaml (config/robot.yaml) is not set");
-        model_ = RobotModel::fromStrings(urdf_xml, readFile(robot_yaml), source);
+        const ra::LoadedRobot robot = ra::loadRobot(nh, pnh);
+        model_ = robot.model;
+        NODELET_INFO("GimbalLidarOdometry: %s", robot.describe().c_str());
       } catch (const std::exception& e) {
         last_error_ = std::string("robot model: ") + e.what() + "; not running";
         NODELET_ERROR("GimbalLidarOdometry: %s", last_error_.c_str());
@@ -121,10 +77,9 @@ class GimbalLidarOdometryNodelet : public nodelet::Nodelet {
       NODELET_ERROR("GimbalLidarOdometry: %s", last_error_.c_str());
       return;
     }
-    odo_ = std::make_unique<odometry::GimbalLidarOdometry>(o);
+    odo_ = std::make_unique<GimbalLidarOdometry>(o);
     pub_ = nh.advertise<nav_msgs::Odometry>("gimbal_lidar_odom", 20);
     if (publish_tf_) tf_ = std::make_unique<tf2_ros::TransformBroadcaster>();
-    timer_ = nh.createWallTimer(ros::WallDuration(1.0), [this](const ros::WallTimerEvent&) { updater_->update(); });
   }
 
   void onJoint(const sensor_msgs::JointState::ConstPtr& msg) {
@@ -141,17 +96,15 @@ class GimbalLidarOdometryNodelet : public nodelet::Nodelet {
   void onCloud(const sensor_msgs::PointCloud2::ConstPtr& msg) {
     std::lock_guard<std::mutex> lock(mutex_);
     ++clouds_in_;
-    const std::string bad = checkCloudFields(*msg, input_ == "raw" ? std::initializer_list<const char*>{"x", "y", "z", "time"}
-                                                                    : std::initializer_list<const char*>{"x", "y", "z"});
-    if (!bad.empty()) return reject(msg->header.stamp.toSec(), bad);
-    const FieldReader fx(*msg, "x"), fy(*msg, "y"), fz(*msg, "z"), ft(*msg, "time");
-    if (fx.offset < 0 || fy.offset < 0 || fz.offset < 0 || (input_ == "raw" && ft.offset < 0))
-      return reject(msg->header.stamp.toSec(), "x, y, z (and time for raw input) must be float32");
-    const size_t n = static_cast<size_t>(msg->width) * msg->height;
+    const ra::CloudView view(*msg, {{"x", ra::kFloat32}, {"y", ra::kFloat32}, {"z", ra::kFloat32},
+                                    {"time", ra::kFloat32, input_ == "raw"}});
+    if (!view.ok()) return reject(msg->header.stamp.toSec(), view.error());
+    const ra::CloudField *fx = view.field("x"), *fy = view.field("y"), *fz = view.field("z"), *ft = view.field("time");
+    const size_t n = view.size();
     auto point = [&](size_t i) {
-      const uint8_t* p = &msg->data[i * msg->point_step];
-      const float t = ft.offset >= 0 ? ft.at(p) : 0.0f;
-      return Eigen::Vector4f(fx.at(p), fy.at(p), fz.at(p), std::isfinite(t) ? t : 0.0f);
+      const uint8_t* p = view.point(i);
+      const float t = ft ? ft->as<float>(p) : 0.0f;
+      return Eigen::Vector4f(fx->as<float>(p), fy->as<float>(p), fz->as<float>(p), std::isfinite(t) ? t : 0.0f);
     };
     const double stamp = msg->header.stamp.toSec();
     const auto t0 = std::chrono::steady_clock::now();
@@ -166,7 +119,7 @@ class GimbalLidarOdometryNodelet : public nodelet::Nodelet {
       const Eigen::Isometry3d child_T_sensor = model_.linkPose(g.child_link).inverse() * model_.linkPose(sensor);
       const Eigen::Isometry3d origin = g.origin;
       const Eigen::Vector3d axis = g.axis;
-      const size_t dropped = odometry::gimbalSweepToMountFrame(
+      const size_t dropped = gimbalSweepToMountFrame(
           n, point, stamp,
           [&](double t, double* a) { return joint_.lookup(t, a, max_joint_extrapolation_) == InterpStatus::Ok; },
           [&](double a) {
@@ -184,47 +137,20 @@ class GimbalLidarOdometryNodelet : public nodelet::Nodelet {
       points_.reserve(n);
       for (size_t i = 0; i < n; ++i) points_.push_back(point(i));
     }
-    const odometry::GimbalOdometryResult r = odo_->process(stamp, points_);
+    const GimbalOdometryResult r = odo_->process(stamp, points_);
     last_ms_ = 1e3 * std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     if (!r.ok) return reject(stamp, r.message);
     ++published_;
     last_inliers_ = r.inlier_ratio;
     last_rms_ = r.rms;
-    nav_msgs::Odometry out;
-    out.header.stamp = msg->header.stamp;
-    out.header.frame_id = odom_frame_;
-    out.child_frame_id = child;
-    const Eigen::Quaterniond q(r.pose.linear());
-    out.pose.pose.position.x = r.pose.translation().x();
-    out.pose.pose.position.y = r.pose.translation().y();
-    out.pose.pose.position.z = r.pose.translation().z();
-    out.pose.pose.orientation.x = q.x();
-    out.pose.pose.orientation.y = q.y();
-    out.pose.pose.orientation.z = q.z();
-    out.pose.pose.orientation.w = q.w();
     // The covariance of this sweep's match (right perturbation x y z rx ry rz
     // in the child frame) in the message's row-major 6x6 layout.
+    double cov[36];
     for (int i = 0; i < 6; ++i)
-      for (int j = 0; j < 6; ++j) {
-        out.pose.covariance[i * 6 + j] = r.covariance(i, j);
-        out.twist.covariance[i * 6 + j] = 0;
-      }
-    out.twist.twist.linear.x = r.velocity[0];
-    out.twist.twist.linear.y = r.velocity[1];
-    out.twist.twist.linear.z = r.velocity[2];
-    out.twist.twist.angular.x = r.velocity[3];
-    out.twist.twist.angular.y = r.velocity[4];
-    out.twist.twist.angular.z = r.velocity[5];
-    if (tf_) {
-      geometry_msgs::TransformStamped tf;
-      tf.header = out.header;
-      tf.child_frame_id = child;
-      tf.transform.translation.x = out.pose.pose.position.x;
-      tf.transform.translation.y = out.pose.pose.position.y;
-      tf.transform.translation.z = out.pose.pose.position.z;
-      tf.transform.rotation = out.pose.pose.orientation;
-      tf_->sendTransform(tf);
-    }
+      for (int j = 0; j < 6; ++j) cov[i * 6 + j] = r.covariance(i, j);
+    const nav_msgs::Odometry out = ra::toOdometryMsg(r.pose, r.velocity.head<3>(), r.velocity.tail<3>(),
+                                                     msg->header.stamp, odom_frame_, child, cov);
+    if (tf_) tf_->sendTransform(ra::toTransformStamped(r.pose, msg->header.stamp, odom_frame_, child));
     pub_.publish(out);
   }
 
@@ -254,7 +180,7 @@ class GimbalLidarOdometryNodelet : public nodelet::Nodelet {
   }
 
   std::mutex mutex_;
-  std::unique_ptr<odometry::GimbalLidarOdometry> odo_;
+  std::unique_ptr<GimbalLidarOdometry> odo_;
   RobotModel model_;
   ScalarBuffer joint_{0.05, 4096};
   std::vector<Eigen::Vector4f> points_;
@@ -262,16 +188,16 @@ class GimbalLidarOdometryNodelet : public nodelet::Nodelet {
   bool publish_tf_ = false;
   double max_joint_extrapolation_ = 0.02;
   std::unique_ptr<tf2_ros::TransformBroadcaster> tf_;
-  std::unique_ptr<diagnostic_updater::Updater> updater_;
+  ra::Diagnostics diagnostics_;
   ros::Publisher pub_;
   ros::Subscriber sub_cloud_, sub_joint_;
-  ros::WallTimer timer_;
   uint64_t clouds_in_ = 0, published_ = 0, rejected_ = 0, joint_rejected_ = 0;
   double last_ms_ = 0, last_inliers_ = 0, last_rms_ = 0;
   std::string last_error_;
   ros::WallTime last_error_time_;
 };
 
+}  // namespace odometry
 }  // namespace robobim
 
-PLUGINLIB_EXPORT_CLASS(robobim::GimbalLidarOdometryNodelet, nodelet::Nodelet)
+PLUGINLIB_EXPORT_CLASS(robobim::odometry::GimbalLidarOdometryNodelet, nodelet::Nodelet)

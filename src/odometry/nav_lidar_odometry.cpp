@@ -1,5 +1,7 @@
 #include "robobim/odometry/nav_lidar_odometry.h"
 
+#include "robobim/common/geometry.h"
+
 #include <ceres/ceres.h>
 #include <nanoflann.hpp>
 
@@ -33,19 +35,10 @@ Eigen::Vector3d logSE2(const Eigen::Vector3d& p) {
 
 namespace {
 
-Eigen::Vector3d compose(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
-  const double c = std::cos(a.z()), s = std::sin(a.z());
-  return {a.x() + c * b.x() - s * b.y(), a.y() + s * b.x() + c * b.y(), a.z() + b.z()};
-}
-Eigen::Vector3d inverse(const Eigen::Vector3d& a) {
-  const double c = std::cos(a.z()), s = std::sin(a.z());
-  return {-c * a.x() - s * a.y(), s * a.x() - c * a.y(), -a.z()};
-}
 Eigen::Vector2d apply(const Eigen::Vector3d& T, const Eigen::Vector2d& p) {
   const double c = std::cos(T.z()), s = std::sin(T.z());
   return {T.x() + c * p.x() - s * p.y(), T.y() + s * p.x() + c * p.y()};
 }
-double wrap(double a) { return std::atan2(std::sin(a), std::cos(a)); }
 
 struct Cloud2 {
   std::vector<Eigen::Vector2d> pts;
@@ -312,7 +305,7 @@ NavOdometryResult NavLidarOdometry::processScan(const LaserScan2D& scan, const S
     return res;
   }
   const Eigen::Vector3d predicted =
-      hint && hint->has_increment ? compose(m.pose, hint->increment) : compose(m.pose, expSE2(m.velocity * dt));
+      hint && hint->has_increment ? composePlanar(m.pose, hint->increment) : composePlanar(m.pose, expSE2(m.velocity * dt));
   Eigen::Vector3d x = predicted;
 
   // Point-to-line refinement, correspondences re-found each round with a
@@ -335,7 +328,7 @@ NavOdometryResult NavLidarOdometry::processScan(const LaserScan2D& scan, const S
   const int passes = (!hint && o.deskew && scan.time_increment > 0) ? 2 : 1;
   for (int pass = 0; pass < passes; ++pass) {
     if (pass > 0) {
-      const Eigen::Vector3d v = logSE2(compose(inverse(m.pose), x)) / dt;
+      const Eigen::Vector3d v = logSE2(composePlanar(inversePlanar(m.pose), x)) / dt;
       pts = voxelFilter(scanToPoints(scan, o.min_range, o.max_range, v, o.deskew), o.voxel);
       if (static_cast<int>(pts.size()) < o.min_points) break;
     }
@@ -367,7 +360,7 @@ NavOdometryResult NavLidarOdometry::processScan(const LaserScan2D& scan, const S
       ceres::Solver::Summary sum;
       ceres::Solve(so, &problem, &sum);
       const Eigen::Vector3d nx(xv[0], xv[1], xv[2]);
-      const double dxy = (nx.head<2>() - x.head<2>()).norm(), dyaw = std::abs(wrap(nx.z() - x.z()));
+      const double dxy = (nx.head<2>() - x.head<2>()).norm(), dyaw = std::abs(wrapAngle(nx.z() - x.z()));
       x = nx;
       if (it >= 2 && dxy < 1e-5 && dyaw < 1e-6) break;
     }
@@ -415,7 +408,7 @@ NavOdometryResult NavLidarOdometry::processScan(const LaserScan2D& scan, const S
   S = Rt * S * Rt.transpose();
   S(0, 0) += 1e-6, S(1, 1) += 1e-6, S(2, 2) += 1e-8;  // floor: 1 mm, 0.006 deg
 
-  const Eigen::Vector3d increment = compose(inverse(m.pose), x);
+  const Eigen::Vector3d increment = composePlanar(inversePlanar(m.pose), x);
   m.velocity = logSE2(increment) / dt;
   m.pose = x;
   m.last_stamp = scan.stamp;
@@ -424,8 +417,8 @@ NavOdometryResult NavLidarOdometry::processScan(const LaserScan2D& scan, const S
   res.covariance = S;
   res.velocity = m.velocity;
   // New keyframe when far enough from the last one.
-  const Eigen::Vector3d from_kf = compose(inverse(m.keyframes.back().pose), x);
-  if (from_kf.head<2>().norm() > o.keyframe_distance || std::abs(wrap(from_kf.z())) > o.keyframe_angle) {
+  const Eigen::Vector3d from_kf = composePlanar(inversePlanar(m.keyframes.back().pose), x);
+  if (from_kf.head<2>().norm() > o.keyframe_distance || std::abs(wrapAngle(from_kf.z())) > o.keyframe_angle) {
     m.keyframes.push_back({x, pts});
     while (static_cast<int>(m.keyframes.size()) > o.submap_keyframes) m.keyframes.pop_front();
     m.rebuildSubmap();

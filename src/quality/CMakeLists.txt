@@ -12,17 +12,19 @@ add_library(robobim_quality
   surface_quality.cpp
   config.cpp
   image.cpp
+  live_evaluator.cpp
 )
 target_include_directories(robobim_quality SYSTEM PRIVATE ${PCL_INCLUDE_DIRS} ${YAML_CPP_INCLUDE_DIR} ${ZLIB_INCLUDE_DIRS})
+find_package(Threads REQUIRED)
 target_link_libraries(robobim_quality robobim_filtering robobim_common
   ${PCL_SEGMENTATION_LIBRARIES} ${PCL_SAMPLE_CONSENSUS_LIBRARIES} ${PCL_COMMON_LIBRARIES}
-  ${YAML_CPP_LIBRARIES} ${ZLIB_LIBRARIES})
+  ${YAML_CPP_LIBRARIES} ${ZLIB_LIBRARIES} Threads::Threads)
 install(TARGETS robobim_quality
   ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION})
 
 add_library(robobim_quality_nodelet scan_quality_nodelet.cpp)
-target_link_libraries(robobim_quality_nodelet robobim_quality ${catkin_LIBRARIES})
+target_link_libraries(robobim_quality_nodelet robobim_quality robobim_ros ${catkin_LIBRARIES})
 add_dependencies(robobim_quality_nodelet ${catkin_EXPORTED_TARGETS} ${PROJECT_NAME}_generate_messages_cpp)
 install(TARGETS robobim_quality_nodelet
   ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}

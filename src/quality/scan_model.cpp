@@ -1,5 +1,7 @@
 #include "robobim/quality/scan_model.h"
 
+#include "robobim/common/geometry.h"
+
 #include <algorithm>
 #include <cmath>
 #include <map>
@@ -25,11 +27,6 @@ double GimbalMotion::angleAt(double t) const {
 }
 
 namespace {
-inline double wrapPi(double a) {
-  a = std::fmod(a + M_PI, 2 * M_PI);
-  if (a < 0) a += 2 * M_PI;
-  return a - M_PI;
-}
 inline double wrap2Pi(double a) {
   a = std::fmod(a, 2 * M_PI);
   return a < 0 ? a + 2 * M_PI : a;
@@ -192,7 +189,7 @@ WallScan ScanModel::scanWall(const ScanSetting& s, double phase) const {
       const double ref = ang[0];
       double mn = 0, mx = 0;
       for (int k = 1; k < 8; ++k) {
-        const double r = wrapPi(ang[k] - ref);
+        const double r = wrapAngle(ang[k] - ref);
         mn = std::min(mn, r);
         mx = std::max(mx, r);
       }

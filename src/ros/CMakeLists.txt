@@ -7,10 +7,25 @@ add_library(robobim_ros
   point_cloud.cpp
   conversions.cpp
   parameters.cpp
+  tf.cpp
+  quality_conversions.cpp
+  gimbal_conversions.cpp
 )
 target_include_directories(robobim_ros SYSTEM PRIVATE ${YAML_CPP_INCLUDE_DIR})
-target_link_libraries(robobim_ros robobim_common ${catkin_LIBRARIES} ${YAML_CPP_LIBRARIES})
-add_dependencies(robobim_ros ${catkin_EXPORTED_TARGETS})
+# gimbal_link.h includes the firmware protocol header (robobim_gimbal_protocol's PUBLIC dir).
+target_include_directories(robobim_ros PUBLIC ${PROJECT_SOURCE_DIR}/firmware/stm32_gimbal/protocol)
+target_link_libraries(robobim_ros robobim_quality robobim_common ${catkin_LIBRARIES} ${YAML_CPP_LIBRARIES})
+add_dependencies(robobim_ros ${catkin_EXPORTED_TARGETS} ${PROJECT_NAME}_generate_messages_cpp)
 install(TARGETS robobim_ros
   ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION})
+
+if(CATKIN_ENABLE_TESTING)
+  robobim_add_gtest(test_ros_adapter ${PROJECT_SOURCE_DIR}/test/unit/test_ros_adapter.cpp
+                    LIBS robobim_ros robobim_deskew ROS)
+endif()
+
+if(CATKIN_ENABLE_TESTING)
+  # The calibration bug of issue 12: every nodelet on the calibrated mounts.
+  robobim_add_rostest(test/integration/calibrated_robot.test TIMEOUT 180)
+endif()

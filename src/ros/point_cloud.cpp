@@ -1,5 +1,7 @@
 #include "robobim/ros/point_cloud.h"
 
+#include "robobim/deskew/deskewer.h"
+
 #include <algorithm>
 #include <cmath>
 
@@ -153,6 +155,27 @@ void setXyzirtLayout(sensor_msgs::PointCloud2* msg, XyzirtLayout layout, size_t 
   msg->data.assign(static_cast<size_t>(msg->row_step), 0);
 }
 
+void setFloat32Layout(sensor_msgs::PointCloud2* msg, std::initializer_list<const char*> names, size_t points) {
+  msg->fields.clear();
+  uint32_t offset = 0;
+  for (const char* name : names) {
+    sensor_msgs::PointField f;
+    f.name = name;
+    f.offset = offset;
+    f.datatype = PointField::FLOAT32;
+    f.count = 1;
+    msg->fields.push_back(f);
+    offset += 4;
+  }
+  msg->point_step = offset;
+  msg->is_bigendian = false;
+  msg->is_dense = true;
+  msg->height = 1;
+  msg->width = static_cast<uint32_t>(points);
+  msg->row_step = offset * msg->width;
+  msg->data.assign(static_cast<size_t>(msg->row_step), 0);
+}
+
 std::string fromMsg(const sensor_msgs::PointCloud2& msg, filtering::Cloud* out, bool require_irt) {
   out->clear();
   const CloudView v(msg, {{"x", kFloat}, {"y", kFloat}, {"z", kFloat}, {"intensity", kAnyNumeric, require_irt},
@@ -231,6 +254,44 @@ std::string xyzTimePoints(const sensor_msgs::PointCloud2& msg, std::vector<Eigen
     out->emplace_back(fx->as<float>(p), fy->as<float>(p), fz->as<float>(p), t);
   }
   return "";
+}
+
+std::string toCloudLayout(const sensor_msgs::PointCloud2& msg, const std::string& time_field,
+                          deskew::CloudLayout* l) {
+  const CloudView v(msg, {{"x", kFloat32}, {"y", kFloat32}, {"z", kFloat32}, {time_field.c_str(), kAnyNumeric},
+                          {"ring", kAnyNumeric, false}});
+  if (!v.ok()) return v.error();
+  for (const auto& f : msg.fields)
+    if (f.name == time_field && f.count != 1)
+      return "field '" + time_field + "' has count " + std::to_string(f.count);
+  l->width = msg.width;
+  l->height = msg.height;
+  l->point_step = msg.point_step;
+  l->row_step = msg.row_step;
+  l->is_bigendian = msg.is_bigendian;
+  l->x_offset = v.field("x")->offset;
+  l->y_offset = v.field("y")->offset;
+  l->z_offset = v.field("z")->offset;
+  l->time_offset = v.field(time_field)->offset;
+  l->time_type = v.field(time_field)->datatype;
+  // A float ring field is not a ring index: ignored.
+  const CloudField* ring = v.field("ring");
+  if (ring && (kInteger & fieldTypeBit(ring->datatype))) {
+    l->ring_offset = static_cast<int>(ring->offset);
+    l->ring_type = ring->datatype;
+  }
+  return "";
+}
+
+sensor_msgs::PointCloud2Ptr cloudLike(const sensor_msgs::PointCloud2& like, const std::string& frame) {
+  sensor_msgs::PointCloud2Ptr out(new sensor_msgs::PointCloud2);
+  out->header.frame_id = frame;
+  out->header.seq = like.header.seq;
+  out->fields = like.fields;
+  out->is_bigendian = like.is_bigendian;
+  out->point_step = like.point_step;
+  out->data.resize(like.data.size());
+  return out;
 }
 
 }  // namespace ros_adapter

@@ -1,6 +1,7 @@
 #include "robobim/ros/robot.h"
 
 #include "robobim/common/file_io.h"
+#include "robobim/common/geometry.h"
 
 #include <ros/console.h>
 
@@ -20,8 +21,11 @@ LoadedRobot loadRobot(const ros::NodeHandle& nh, const ros::NodeHandle& pnh) {
   LoadedRobot r;
   std::string urdf_xml, urdf_file;
   pnh.param<std::string>("urdf_file", urdf_file, "");
-  // The robot_description in use (possibly a calibrated URDF) wins over the file.
-  if (nh.getParam("robot_description", urdf_xml) && !urdf_xml.empty()) {
+  // The robot_description in use (possibly a calibrated URDF) wins over the
+  // file; it is searched up the namespace tree (a nodelet's handle lives in
+  // its manager's namespace).
+  std::string key;
+  if (nh.searchParam("robot_description", key) && nh.getParam(key, urdf_xml) && !urdf_xml.empty()) {
     r.urdf_source = "robot_description";
   } else {
     if (urdf_file.empty())
@@ -44,7 +48,33 @@ LoadedRobot loadRobot(const ros::NodeHandle& nh, const ros::NodeHandle& pnh) {
     r.calibration = CalibrationFile::load(calibration_file, &r.model);
     r.calibration.applyTo(&r.model);
   }
+  publishRobotModel(pnh, r);
   return r;
+}
+
+void publishRobotModel(const ros::NodeHandle& pnh, const LoadedRobot& r) {
+  XmlRpc::XmlRpcValue v;
+  v["urdf"] = r.urdf_source;
+  v["robot_config"] = r.robot_config;
+  v["calibration_file"] = r.calibration.source;
+  XmlRpc::XmlRpcValue& mounts = v["mounts"];
+  for (const std::string& link : r.model.links()) {
+    if (r.model.parentLink(link).empty()) continue;
+    const Eigen::Isometry3d T = r.model.jointOrigin(link);
+    const Eigen::Vector3d rpy = rpyFromRotation(T.linear());
+    XmlRpc::XmlRpcValue& m = mounts[link];
+    for (int i = 0; i < 3; ++i) {
+      m[i] = T.translation()[i];
+      m[i + 3] = rpy[i];
+    }
+  }
+  XmlRpc::XmlRpcValue& fp = v["footprint"];
+  const auto poly = r.model.footprintPolygon();
+  for (size_t i = 0; i < poly.size(); ++i) {
+    fp[static_cast<int>(i)][0] = poly[i].x();
+    fp[static_cast<int>(i)][1] = poly[i].y();
+  }
+  pnh.setParam("robot_model", v);
 }
 
 }  // namespace ros_adapter

@@ -4,7 +4,7 @@
 // time driven by this node's /clock.
 #include <gtest/gtest.h>
 
-#include "../unit/deskew_test_support.h"
+#include "../unit/deskew_test_util.h"
 
 #include <diagnostic_msgs/DiagnosticArray.h>
 #include <nav_msgs/Odometry.h>

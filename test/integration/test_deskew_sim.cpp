@@ -321,9 +321,9 @@ TEST_F(SimDeskew, AccumulatorWritesTheDeskewedMap) {
   ASSERT_TRUE(ros::service::waitForService("/cloud_accumulator/save", ros::Duration(10.0)));
   ASSERT_TRUE(ros::service::call("/cloud_accumulator/save", srv));
   EXPECT_TRUE(srv.response.success) << srv.response.message;
-  const auto pts = readPly(ply);
+  const auto pts = readPlyXYZI(ply);
   EXPECT_GT(pts.size(), 100000u);
-  EXPECT_EQ(readPcd(ply.substr(0, ply.size() - 3) + "pcd").size(), pts.size());
+  EXPECT_EQ(readPcdXYZI(ply.substr(0, ply.size() - 3) + "pcd").size(), pts.size());
   // The corridor floor (map frame = the start pose): flat to a few mm with
   // range noise off, over every sweep accumulated so far.
   double sum = 0, sum2 = 0;

@@ -1,5 +1,6 @@
 // calibration.yaml (same keys as the simulator's true_mounts) and the
 // calibrated URDF written with urdfdom.
+#include "robobim/common/file_io.h"
 #include "robobim/calibration/calibration_io.h"
 #include "robobim/calibration/geometry.h"
 #include "robobim/common/robot_model.h"
@@ -15,12 +16,6 @@ using namespace robobim::calibration;
 
 namespace {
 
-std::string readFile(const std::string& p) {
-  std::ifstream f(p);
-  std::stringstream s;
-  s << f.rdbuf();
-  return s.str();
-}
 
 CalibrationResult someResult(const CalibrationParameters& p) {
   CalibrationResult r;

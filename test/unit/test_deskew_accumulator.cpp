@@ -88,8 +88,8 @@ TEST(CloudAccumulator, WritesPlyAndPcdThatPclReads) {
   acc.writePly(ply);
   acc.writePcd(pcd);
 
-  const auto own_ply = robobim::deskew::readPly(ply);
-  const auto own_pcd = robobim::deskew::readPcd(pcd);
+  const auto own_ply = robobim::readPlyXYZI(ply);
+  const auto own_pcd = robobim::readPcdXYZI(pcd);
   ASSERT_EQ(own_ply.size(), expected.size());
   ASSERT_EQ(own_pcd.size(), expected.size());
   pcl::PointCloud<pcl::PointXYZI> a, b;

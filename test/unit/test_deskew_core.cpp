@@ -3,7 +3,7 @@
 // compared with the true hit points.
 #include <gtest/gtest.h>
 
-#include "deskew_test_support.h"
+#include "deskew_test_util.h"
 
 #include <algorithm>
 #include <random>

@@ -3,7 +3,7 @@
 
 #include "robobim/deskew/evaluation.h"
 #include "robobim/deskew/synthetic_sweep.h"
-#include "deskew_test_support.h"
+#include "deskew_test_util.h"
 
 #include <random>
 

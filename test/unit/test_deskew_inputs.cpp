@@ -2,7 +2,8 @@
 // clear cause, drop or partial output per the policy, never a pass-through.
 #include <gtest/gtest.h>
 
-#include "deskew_test_support.h"
+#include "deskew_test_util.h"
+#include "robobim/common/calibration_file.h"
 
 #include <cstdio>
 #include <fstream>
@@ -321,17 +322,19 @@ TEST(DeskewInputs, UnsignedTimeIsNotRewrittenBelowZero) {
 }
 
 TEST(Calibration, ParsesTheInterfaceKeysAndAppliesMounts) {
+  // The one calibration.yaml parser (common/calibration_file.h) as the deskew
+  // nodelet uses it: mounts onto the model, offsets by stream name.
   const std::string text =
       "gimbal_base: {xyz: [0.16, 0.01, 1.02], rpy: [0.0, 0.01, 0.0]}\n"
       "gimbal_zero_offset: {value: 0.015, sigma: 0.001, observable: true}\n"
-      "time_offsets: {gimbal: 0.004, velodyne: {value: -0.001, sigma: 0.0001}}\n"
+      "time_offsets: {gimbal: 0.004, velodyne_points: {value: -0.001, sigma: 0.0001}}\n"
       "wheel: {left_radius_scale: 1.01}\n";
-  const Calibration cal = Calibration::fromString(text, "cal.yaml");
-  EXPECT_TRUE(cal.has_gimbal_zero_offset);
-  EXPECT_DOUBLE_EQ(cal.gimbal_zero_offset, 0.015);
-  EXPECT_DOUBLE_EQ(cal.timeOffset({"gimbal"}, 0), 0.004);
-  EXPECT_DOUBLE_EQ(cal.timeOffset({"lidar", "velodyne"}, 0), -0.001);
-  EXPECT_DOUBLE_EQ(cal.timeOffset({"imu"}, 7.0), 7.0);
+  const robobim::CalibrationFile cal = robobim::CalibrationFile::parse(text, "cal.yaml");
+  ASSERT_TRUE(cal.gimbal_zero_offset.has_value());
+  EXPECT_DOUBLE_EQ(*cal.gimbal_zero_offset, 0.015);
+  EXPECT_DOUBLE_EQ(cal.timeOffset("gimbal", 0), 0.004);
+  EXPECT_DOUBLE_EQ(cal.timeOffset("velodyne_points", 0), -0.001);
+  EXPECT_DOUBLE_EQ(cal.timeOffset("imu", 7.0), 7.0);
   ASSERT_EQ(cal.mounts.count("gimbal_base"), 1u);
   robobim::RobotModel model = robotModel();
   cal.applyTo(&model);
@@ -343,14 +346,21 @@ TEST(Calibration, ParsesTheInterfaceKeysAndAppliesMounts) {
             1e-12);
 
   try {
-    Calibration::fromString("gimbal_base: {xyz: [0, 0], rpy: [0, 0, 0]}\n", "bad.yaml");
+    robobim::CalibrationFile::parse("gimbal_base: {xyz: [0, 0], rpy: [0, 0, 0]}\n", "bad.yaml");
     FAIL() << "short xyz accepted";
   } catch (const std::runtime_error& e) {
-    EXPECT_NE(std::string(e.what()).find("bad.yaml: gimbal_base.xyz"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("bad.yaml:1: gimbal_base.xyz"), std::string::npos) << e.what();
   }
-  EXPECT_THROW(Calibration::fromString("gimbal_zero_offset: abc\n"), std::runtime_error);
-  EXPECT_THROW(Calibration::load("/nonexistent/calibration.yaml"), std::runtime_error);
-  const Calibration unknown =
-      Calibration::fromString("no_such_link: {xyz: [0, 0, 0], rpy: [0, 0, 0]}\n", "u.yaml");
+  EXPECT_THROW(robobim::CalibrationFile::parse("gimbal_zero_offset: abc\n"), std::runtime_error);
+  EXPECT_THROW(robobim::CalibrationFile::load("/nonexistent/calibration.yaml"), std::runtime_error);
+  const robobim::CalibrationFile unknown =
+      robobim::CalibrationFile::parse("no_such_link: {xyz: [0, 0, 0], rpy: [0, 0, 0]}\n", "u.yaml");
   EXPECT_THROW(unknown.applyTo(&model), std::runtime_error);
+  // With the model given, an unknown link is refused at once, with its line.
+  try {
+    robobim::CalibrationFile::parse("gimbal_zero_offset: 0\nno_such_link: {xyz: [0, 0, 0]}\n", "u.yaml", &model);
+    FAIL() << "unknown link accepted";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("u.yaml:2: unknown key 'no_such_link'"), std::string::npos) << e.what();
+  }
 }

@@ -3,7 +3,6 @@
 // revolution; range limits use the sensor's position at each point's time;
 // PointCloud2 conversion handles layouts and names missing fields.
 #include "robobim/filtering/filter_chain.h"
-#include "robobim/filtering/ros_conversions.h"
 #include "robobim/filtering/self_filter.h"
 
 #include <gtest/gtest.h>
@@ -235,71 +234,3 @@ TEST(PoseTrack, InterpolatesAndClamps) {
   EXPECT_NEAR(t.at(5).translation().x(), 1.0, 1e-12);
 }
 
-TEST(RosConversions, RoundTripAndOtherLayouts) {
-  const Cloud in = roomCloud(2, 100);
-  std_msgs::Header h;
-  h.frame_id = "odom";
-  sensor_msgs::PointCloud2 msg;
-  toRosCloud(in, h, &msg);
-  EXPECT_EQ(msg.point_step, 32u);
-  Cloud back;
-  ASSERT_EQ(fromRosCloud(msg, &back), "");
-  ASSERT_EQ(back.size(), in.size());
-  for (size_t i = 0; i < in.size(); ++i) {
-    EXPECT_EQ(back[i].x, in[i].x);
-    EXPECT_EQ(back[i].ring, in[i].ring);
-    EXPECT_EQ(back[i].time, in[i].time);
-    EXPECT_EQ(back[i].intensity, in[i].intensity);
-  }
-  // A packed, organized cloud with float64 time and uint8 intensity.
-  sensor_msgs::PointCloud2 odd;
-  odd.height = 2;
-  odd.width = 2;
-  odd.point_step = 23;  // x y z (12) intensity u8 (1) ring u16 (2) time f64 (8)
-  odd.row_step = 50;    // padding at the end of each row
-  auto add = [&](const char* n, uint32_t off, uint8_t type) {
-    sensor_msgs::PointField f;
-    f.name = n;
-    f.offset = off;
-    f.datatype = type;
-    f.count = 1;
-    odd.fields.push_back(f);
-  };
-  add("x", 0, sensor_msgs::PointField::FLOAT32);
-  add("y", 4, sensor_msgs::PointField::FLOAT32);
-  add("z", 8, sensor_msgs::PointField::FLOAT32);
-  add("intensity", 12, sensor_msgs::PointField::UINT8);
-  add("ring", 13, sensor_msgs::PointField::UINT16);
-  add("time", 15, sensor_msgs::PointField::FLOAT64);
-  odd.data.assign(100, 0);
-  for (int r = 0; r < 2; ++r)
-    for (int c = 0; c < 2; ++c) {
-      uint8_t* p = odd.data.data() + r * 50 + c * 23;
-      const float x = 1.0f + r * 2 + c;
-      const uint8_t inten = static_cast<uint8_t>(10 * (r * 2 + c));
-      const uint16_t ring = static_cast<uint16_t>(r * 2 + c + 3);
-      const double t = 0.01 * (r * 2 + c);
-      std::memcpy(p, &x, 4);
-      std::memcpy(p + 12, &inten, 1);
-      std::memcpy(p + 13, &ring, 2);
-      std::memcpy(p + 15, &t, 8);
-    }
-  ASSERT_EQ(fromRosCloud(odd, &back), "");
-  ASSERT_EQ(back.size(), 4u);
-  EXPECT_EQ(back[3].x, 4.0f);
-  EXPECT_EQ(back[3].intensity, 30.0f);
-  EXPECT_EQ(back[3].ring, 6);
-  EXPECT_FLOAT_EQ(back[3].time, 0.03f);
-  // Missing field, short buffer and wrong xyz type are reported by name.
-  sensor_msgs::PointCloud2 bad = msg;
-  bad.fields.erase(bad.fields.begin() + 4);  // ring
-  EXPECT_TRUE(contains(fromRosCloud(bad, &back), "no 'ring' field"));
-  EXPECT_TRUE(back.empty());
-  EXPECT_EQ(fromRosCloud(bad, &back, false), "");  // quality needs x y z only
-  bad = msg;
-  bad.data.resize(bad.data.size() - 10);
-  EXPECT_FALSE(fromRosCloud(bad, &back).empty());
-  bad = msg;
-  bad.fields[0].datatype = sensor_msgs::PointField::UINT8;
-  EXPECT_TRUE(contains(fromRosCloud(bad, &back), "'x' must be float32 or float64"));
-}

@@ -83,7 +83,7 @@ Recording drive(double seconds, bool velodyne, const std::string& true_mounts = 
   return r;
 }
 
-odometry::LaserScan2D toScan(const sim::NavScan& s) {
+LaserScan2D toScan(const sim::NavScan& s) {
   LaserScan2D l;
   l.stamp = s.stamp;
   l.angle_min = s.angle_min;

@@ -47,6 +47,19 @@ extern "C" {
 #define GC_FAULT_CLOCK_FALLBACK 0x0040u  /* HSE did not start, running on HSI */
 #define GC_FAULT_INTERNAL 0x0080u        /* non-finite controller state (bug guard) */
 #define GC_FAULT_ALIGN 0x0100u           /* electrical alignment failed (rotor did not follow) */
+/* Every fault bit with its name, X(mask, "name"): the one list the host
+ * driver's names and the tests use (robobim/GimbalStatus FAULT_* must equal
+ * these; test/unit/test_gimbal_faults.cpp checks it). */
+#define GC_FAULT_LIST(X)                                                                  \
+  X(GC_FAULT_COMMAND_TIMEOUT, "command_timeout")                                          \
+  X(GC_FAULT_HARD_LIMIT, "hard_limit")                                                    \
+  X(GC_FAULT_ENCODER_JUMP, "encoder_jump")                                                \
+  X(GC_FAULT_ENCODER_STALE, "encoder_stale")                                              \
+  X(GC_FAULT_WATCHDOG_RESET, "watchdog_reset")                                            \
+  X(GC_FAULT_CONTROL_OVERRUN, "control_overrun")                                          \
+  X(GC_FAULT_CLOCK_FALLBACK, "clock_fallback")                                            \
+  X(GC_FAULT_INTERNAL, "internal")                                                        \
+  X(GC_FAULT_ALIGN, "align_failed")
 /* Faults that disarm and stay until an explicit arm. */
 #define GC_FAULTS_TRIP                                                                   \
   (GC_FAULT_COMMAND_TIMEOUT | GC_FAULT_HARD_LIMIT | GC_FAULT_ENCODER_JUMP |              \

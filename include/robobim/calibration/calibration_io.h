@@ -10,6 +10,7 @@
 #pragma once
 
 #include "robobim/calibration/types.h"
+#include "robobim/common/calibration_file.h"
 
 #include <string>
 
@@ -33,6 +34,10 @@ void writeCalibrationYaml(const std::string& path, const CalibrationResult& resu
 // `defaults`). `wheel_time_offset` (optional) gets time_offsets.wheel_odom
 // when the file has it (0 otherwise). Throws std::runtime_error naming the
 // file and key on malformed input.
+// The calibration's unknowns from a parsed calibration file (the one parser,
+// common/calibration_file.h); what the file does not give keeps `defaults`.
+CalibrationParameters fromCalibrationFile(const CalibrationFile& file, const CalibrationParameters& defaults,
+                                          double* wheel_time_offset = nullptr);
 CalibrationParameters readCalibrationParameters(const std::string& path,
                                                 const CalibrationParameters& defaults,
                                                 double* wheel_time_offset = nullptr);

@@ -72,7 +72,7 @@ class CalibrationFrontEnd {
   // Wheel odometry: base_link in odom (planar), nominal intrinsics.
   void addWheel(double stamp, double x, double y, double yaw);
   void addGimbal(double stamp, double encoder_reading);
-  void addNavScan(const odometry::LaserScan2D& scan);
+  void addNavScan(const LaserScan2D& scan);
   // `points`: x y z in the velodyne frame, time after `stamp` [s].
   void addLidarSweep(double stamp, const std::vector<Eigen::Vector4f>& points);
 
@@ -87,11 +87,11 @@ class CalibrationFrontEnd {
   double gimbalReadingAt(double stamp) const;
   // Second nav pass of the scan before the newest one (pending_[1] of three).
   struct PendingScan {
-    odometry::LaserScan2D scan;
+    LaserScan2D scan;
     Eigen::Vector3d pose;  // first pass
   };
   void navSecondPass(const PendingScan* before, const PendingScan& scan, const PendingScan* after);
-  void addNavSample(const odometry::NavOdometryResult& r, const odometry::LaserScan2D& scan);
+  void addNavSample(const odometry::NavOdometryResult& r, const LaserScan2D& scan);
   struct PendingSweep {
     double stamp;
     std::vector<Eigen::Vector4f> points;

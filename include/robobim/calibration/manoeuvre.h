@@ -27,6 +27,17 @@ struct ManoeuvreConfig {
   double hold_time = 12;          // [s] per hold
 };
 
+template <class Visit>
+void forEachParameter(ManoeuvreConfig& c, Visit&& v) {
+  v("duration", c.duration);
+  v("radius", c.radius);
+  v("speed", c.speed);
+  v("speed_variation", c.speed_variation);
+  v("speed_period", c.speed_period);
+  v("gimbal_angles", c.gimbal_angles);
+  v("hold_time", c.hold_time);
+}
+
 // Throws std::invalid_argument naming the bad field.
 void validate(const ManoeuvreConfig& config);
 

@@ -13,11 +13,10 @@
 namespace robobim {
 
 // The whole file. Throws std::runtime_error "cannot read <what> 'PATH': why"
-// (missing, a directory, unreadable). `what` names the file's role in the
-// message, e.g. "URDF" or "world file".
-std::string readFile(const std::string& path, const std::string& what = "file");
-// Same, refusing files larger than max_bytes before reading them.
-std::string readFile(const std::string& path, const std::string& what, uint64_t max_bytes);
+// (missing, a directory, unreadable, larger than max_bytes — checked before
+// anything is read). `what` names the file's role in the message, e.g.
+// "URDF" or "world file".
+std::string readFile(const std::string& path, const std::string& what = "file", uint64_t max_bytes = UINT64_MAX);
 
 // Size in bytes of a regular file; throws like readFile when it is not one.
 uint64_t regularFileSize(const std::string& path, const std::string& what = "file");

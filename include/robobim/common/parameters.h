@@ -9,12 +9,13 @@
 // src/ros reads the listed parameters from a nodelet's private namespace with
 // the struct's values as defaults (kiss-icp's pattern), and the defaults test
 // dumps them to compare with config/*.yaml and cfg/*.cfg. Members may be
-// double, float, int, bool or std::string. ROS-free.
+// double, float, int, bool, std::string or std::vector<double>. ROS-free.
 #pragma once
 
 #include <map>
 #include <sstream>
 #include <string>
+#include <vector>
 
 namespace robobim {
 
@@ -27,6 +28,14 @@ struct ParameterDump {
   void operator()(const char* name, const int& v) { put(name, v); }
   void operator()(const char* name, const bool& v) { values[prefix + name] = v ? "true" : "false"; }
   void operator()(const char* name, const std::string& v) { values[prefix + name] = v; }
+  void operator()(const char* name, const std::vector<double>& v) {
+    std::ostringstream s;
+    s.precision(17);
+    s << "[";
+    for (size_t i = 0; i < v.size(); ++i) s << (i ? ", " : "") << v[i];
+    s << "]";
+    values[prefix + name] = s.str();
+  }
 
  private:
   template <typename T>

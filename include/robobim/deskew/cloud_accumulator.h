@@ -1,9 +1,12 @@
 // Accumulates deskewed sweeps into one voxel-thinned point cloud with bounded
 // memory, and writes it as PLY (binary little-endian, float x y z intensity)
-// and PCD (binary, same fields) — the out/<run>/cloud.{ply,pcd} of a run.
+// and PCD (binary, same fields) — the out/<run>/cloud.{ply,pcd} of a run
+// (common/cloud_io.h writes and reads them).
 // One point per voxel: the running mean of the points that fell into it
 // (averages range noise, keeps the density uniform). ROS-free.
 #pragma once
+
+#include "robobim/common/cloud_io.h"
 
 #include <Eigen/Geometry>
 
@@ -17,9 +20,7 @@ namespace deskew {
 
 class CloudAccumulator {
  public:
-  struct Point {
-    float x, y, z, intensity;
-  };
+  using Point = PointXYZI;
 
   // voxel [m] > 0; max_points bounds memory: once reached, points in new
   // voxels are refused (counted), existing voxels still refine.
@@ -57,10 +58,6 @@ class CloudAccumulator {
   std::vector<Cell> points_;
   size_t added_ = 0, refused_ = 0;
 };
-
-// Readers for the two formats as written above (tests, tools).
-std::vector<CloudAccumulator::Point> readPly(const std::string& path);
-std::vector<CloudAccumulator::Point> readPcd(const std::string& path);
 
 }  // namespace deskew
 }  // namespace robobim

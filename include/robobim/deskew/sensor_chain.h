@@ -6,13 +6,12 @@
 // where T_base_joint is the gimbal mount (base_link -> gimbal_base) times the
 // joint origin, and beta is the TRUE joint angle. Built from the URDF via
 // RobotModel, optionally with a calibration file on top; nothing is
-// hard-coded. ROS-free.
+// hard-coded (the calibration file, common/calibration_file.h, is applied to
+// the RobotModel before the chain is built). ROS-free.
 #pragma once
 
 #include <Eigen/Geometry>
 
-#include <initializer_list>
-#include <map>
 #include <string>
 
 namespace robobim {
@@ -33,35 +32,6 @@ struct SensorChain {
   // the frame is not a link of the model.
   static SensorChain fromRobotModel(const RobotModel& model, const std::string& sensor_frame);
 };
-
-// The calibration file (calibration.yaml of `robobim calibrate`, or the
-// simulator's true_mounts file): the keys of docs/interfaces.md.
-//
-//   gimbal_base: {xyz: [x, y, z], rpy: [r, p, y]}   # any link: pose in its URDF parent
-//   nav_laser:   {xyz: [...], rpy: [...]}
-//   gimbal_zero_offset: 0.01                        # [rad] reading - true angle
-//   time_offsets: {gimbal: 0.002, velodyne: 0.0}    # [s] stamp - true time
-//
-// Other keys (sigma, observable, wheel intrinsics) are ignored here. A mount
-// entry may be a plain map or {value: {xyz, rpy}, ...}.
-struct Calibration {
-  std::map<std::string, Eigen::Isometry3d> mounts;  // link -> pose in its parent
-  double gimbal_zero_offset = 0.0;
-  bool has_gimbal_zero_offset = false;
-  std::map<std::string, double> time_offsets;
-  std::string source;  // file name, for messages
-
-  // Throws std::runtime_error naming the file and the bad entry.
-  static Calibration load(const std::string& path);
-  static Calibration fromString(const std::string& yaml, const std::string& source = "<string>");
-  // Replaces the joint origins of the mounts in `model`; throws on unknown links.
-  void applyTo(RobotModel* model) const;
-  // The first of `keys` present in time_offsets, or `fallback`.
-  double timeOffset(std::initializer_list<const char*> keys, double fallback) const;
-};
-
-// URDF convention: fixed-axis roll, pitch, yaw (R = Rz(y) Ry(p) Rx(r)).
-Eigen::Isometry3d poseFromXyzRpy(const Eigen::Vector3d& xyz, const Eigen::Vector3d& rpy);
 
 }  // namespace deskew
 }  // namespace robobim

@@ -13,6 +13,8 @@
 #include <functional>
 #include <mutex>
 #include <string>
+#include <utility>
+#include <vector>
 #include <thread>
 
 #include "robobim/gimbal/clock_sync.h"
@@ -45,6 +47,54 @@ struct LinkOptions {
   float pos_kp = 0, pos_ki = 0, pos_kd = 0, vel_kp = 0, vel_ki = 0, vel_kd = 0;
   ClockSync::Options clock;
 };
+
+// The driver's parameters (config/gimbal.yaml, robobim/GimbalDriver) in the
+// units people set them in; toLinkOptions() turns them into LinkOptions.
+struct DriverConfig {
+  std::string port = "/dev/ttyACM0";
+  int baud = 921600;
+  bool exclusive = true;
+  int telemetry_rate = 500;          // [Hz]
+  double keepalive_rate = 20.0;      // [Hz]
+  double command_timeout = 0.25;     // [s] MCU: no command -> HOLD
+  double hold_timeout = 1.0;         // [s] MCU: then DISABLED + fault
+  double link_timeout = 0.5;         // [s]
+  double reopen_interval = 1.0;      // [s]
+  double ack_timeout = 0.2;          // [s]
+  double command_watchdog = 0.0;     // [s] > 0: keepalives stop without /gimbal/command
+  double status_rate = 100.0;        // [Hz] /gimbal/status
+  double link_down_status_rate = 2.0;  // [Hz]
+  double clock_window = 10.0;        // [s]
+  double clock_max_drift = 0.02;
+  double link_latency = 0.0;         // [s]
+  double max_acceleration = 150.0;   // [rad/s^2]
+  double zero_offset = 0.0;          // [rad] encoder reading at joint angle 0
+  // "" or what is out of range.
+  std::string validate() const;
+  LinkOptions toLinkOptions() const;
+};
+
+template <class Visit>
+void forEachParameter(DriverConfig& c, Visit&& v) {
+  v("port", c.port);
+  v("baud", c.baud);
+  v("exclusive", c.exclusive);
+  v("telemetry_rate", c.telemetry_rate);
+  v("keepalive_rate", c.keepalive_rate);
+  v("command_timeout", c.command_timeout);
+  v("hold_timeout", c.hold_timeout);
+  v("link_timeout", c.link_timeout);
+  v("reopen_interval", c.reopen_interval);
+  v("ack_timeout", c.ack_timeout);
+  v("command_watchdog", c.command_watchdog);
+  v("status_rate", c.status_rate);
+  v("link_down_status_rate", c.link_down_status_rate);
+  v("clock_window", c.clock_window);
+  v("clock_max_drift", c.clock_max_drift);
+  v("link_latency", c.link_latency);
+  v("max_acceleration", c.max_acceleration);
+  v("zero_offset", c.zero_offset);
+}
 
 enum class LinkState {
   Closed,           // port not open (absent, unplugged): retrying
@@ -88,6 +138,12 @@ struct LinkStats {
   size_t clock_points = 0;
   double last_excess_latency = 0;
 };
+
+// The link's counters and the MCU's identity as (name, value) lines for
+// diagnostics.
+std::vector<std::pair<std::string, std::string>> linkReport(const LinkStats& stats, const McuInfo& info);
+// The controller's last state as (name, value) lines: mode, angles [deg], faults.
+std::vector<std::pair<std::string, std::string>> controllerReport(const StatusSample& s);
 
 class GimbalLink {
  public:

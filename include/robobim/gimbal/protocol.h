@@ -26,6 +26,11 @@ gp_msg makeGet();
 gp_msg makeMode(uint8_t mode, float angle, float velocity, float sweep_lo, float sweep_hi,
                 float sweep_rate, bool arm);
 
+// Host-side fault bits (robobim/GimbalStatus FAULT_LINK_DOWN, _VERSION_MISMATCH);
+// bits 0-15 are the firmware's GC_FAULT_* (gimbal_control.h).
+constexpr uint32_t kFaultLinkDown = 1u << 16;
+constexpr uint32_t kFaultVersionMismatch = 1u << 17;
+
 // Names of fault bits (FAULT_* of robobim/GimbalStatus), comma separated.
 std::string faultNames(uint32_t faults);
 

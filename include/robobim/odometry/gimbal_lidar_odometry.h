@@ -45,6 +45,25 @@ struct GimbalOdometryOptions {
   int min_points = 200;
 };
 
+template <class Visit>
+void forEachParameter(GimbalOdometryOptions& o, Visit&& v) {
+  v("min_range", o.min_range);
+  v("max_range", o.max_range);
+  v("voxel", o.voxel);
+  v("map_voxel", o.map_voxel);
+  v("max_iterations", o.max_iterations);
+  v("max_correspondence", o.max_correspondence);
+  v("min_correspondence", o.min_correspondence);
+  v("huber", o.huber);
+  v("converged_translation", o.converged_translation);
+  v("converged_rotation", o.converged_rotation);
+  v("deskew_time_bin", o.deskew_time_bin);
+  v("submap_keyframes", o.submap_keyframes);
+  v("keyframe_distance", o.keyframe_distance);
+  v("keyframe_angle", o.keyframe_angle);
+  v("min_points", o.min_points);
+}
+
 struct GimbalOdometryResult {
   bool ok = false;
   std::string message;

@@ -11,6 +11,8 @@
 // residual variance), for the increment since the previous scan.
 #pragma once
 
+#include "robobim/common/laser_scan.h"
+
 #include <Eigen/Core>
 #include <memory>
 #include <string>
@@ -18,14 +20,6 @@
 
 namespace robobim {
 namespace odometry {
-
-struct LaserScan2D {
-  double stamp = 0;  // [s] time of ranges[0]
-  double angle_min = 0, angle_increment = 0;
-  double time_increment = 0;  // [s] between samples (0: all at stamp)
-  double range_min = 0, range_max = 0;
-  std::vector<float> ranges;  // +inf / NaN = no return
-};
 
 struct NavOdometryOptions {
   double min_range = 0.15;           // [m] closer returns are ignored (self, dust)
@@ -52,6 +46,28 @@ struct NavOdometryOptions {
   double keyframe_angle = 0.1;       // [rad]
   int min_points = 30;               // fewer usable returns: the scan is rejected
 };
+
+template <class Visit>
+void forEachParameter(NavOdometryOptions& o, Visit&& v) {
+  v("min_range", o.min_range);
+  v("max_range", o.max_range);
+  v("voxel", o.voxel);
+  v("deskew", o.deskew);
+  v("search_xy", o.search_xy);
+  v("search_yaw", o.search_yaw);
+  v("grid_resolution", o.grid_resolution);
+  v("yaw_step", o.yaw_step);
+  v("likelihood_sigma", o.likelihood_sigma);
+  v("max_iterations", o.max_iterations);
+  v("max_correspondence", o.max_correspondence);
+  v("huber", o.huber);
+  v("prediction_sigma_xy", o.prediction_sigma_xy);
+  v("prediction_sigma_yaw", o.prediction_sigma_yaw);
+  v("submap_keyframes", o.submap_keyframes);
+  v("keyframe_distance", o.keyframe_distance);
+  v("keyframe_angle", o.keyframe_angle);
+  v("min_points", o.min_points);
+}
 
 struct NavOdometryResult {
   bool ok = false;

@@ -14,6 +14,7 @@
 
 #include <memory>
 #include <string>
+#include <vector>
 
 namespace robobim {
 namespace ros_adapter {
@@ -33,6 +34,7 @@ class ParameterReader {
   void operator()(const char* name, int& v) const { pnh_.param(prefix_ + name, v, v); }
   void operator()(const char* name, bool& v) const { pnh_.param(prefix_ + name, v, v); }
   void operator()(const char* name, std::string& v) const { pnh_.param(prefix_ + name, v, v); }
+  void operator()(const char* name, std::vector<double>& v) const { pnh_.param(prefix_ + name, v, v); }
 
  private:
   const ros::NodeHandle& pnh_;

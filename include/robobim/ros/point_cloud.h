@@ -106,6 +106,8 @@ XyzirtOffsets xyzirtOffsets(XyzirtLayout layout);
 // Sets the fields, point_step, an unorganised shape of `points` points
 // (height 1, row_step) and a zeroed buffer of that size.
 void setXyzirtLayout(sensor_msgs::PointCloud2* msg, XyzirtLayout layout, size_t points);
+// The same for packed float32 fields (e.g. {"x", "y", "z", "intensity"}).
+void setFloat32Layout(sensor_msgs::PointCloud2* msg, std::initializer_list<const char*> names, size_t points);
 
 // The filtering core's cloud. fromMsg returns "" or what is wrong (then out
 // is empty); with require_irt, intensity, ring and time must exist (else they
@@ -118,6 +120,31 @@ void toMsg(const filtering::Cloud& cloud, const std_msgs::Header& header, sensor
 // cloud has no time field. Returns "" or what is wrong.
 std::string xyzTimePoints(const sensor_msgs::PointCloud2& msg, std::vector<Eigen::Vector4f>* out,
                           bool require_time = true, const std::string& time_field = "time");
+
+}  // namespace ros_adapter
+}  // namespace robobim
+
+namespace robobim {
+namespace deskew {
+struct CloudLayout;
+}  // namespace deskew
+namespace ros_adapter {
+
+// Where the deskewer finds x, y, z (float32), the time field (any numeric
+// type, count 1) and an optional integer ring field in `msg`. Returns "" or
+// what is wrong with the cloud.
+std::string toCloudLayout(const sensor_msgs::PointCloud2& msg, const std::string& time_field,
+                          deskew::CloudLayout* layout);
+
+}  // namespace ros_adapter
+}  // namespace robobim
+
+namespace robobim {
+namespace ros_adapter {
+
+// A cloud with the fields, layout and seq of `like`, `frame` as frame_id and
+// a buffer of like's size (the output of a point-wise transform).
+sensor_msgs::PointCloud2Ptr cloudLike(const sensor_msgs::PointCloud2& like, const std::string& frame);
 
 }  // namespace ros_adapter
 }  // namespace robobim

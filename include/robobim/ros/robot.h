@@ -27,7 +27,12 @@ struct LoadedRobot {
 };
 
 // Throws std::runtime_error naming the parameter or file that is missing or bad.
+// On success the model in use is published as the private parameter
+// ~robot_model {urdf, robot_config, calibration_file, mounts: {link: [x, y, z,
+// roll, pitch, yaw]}, footprint: [[x, y], ...]}, so a user (and the tests)
+// can see which mounts a nodelet runs on.
 LoadedRobot loadRobot(const ros::NodeHandle& nh, const ros::NodeHandle& pnh);
+void publishRobotModel(const ros::NodeHandle& pnh, const LoadedRobot& robot);
 inline RobotModel loadRobotModel(const ros::NodeHandle& nh, const ros::NodeHandle& pnh) {
   return loadRobot(nh, pnh).model;
 }

@@ -7,6 +7,8 @@
 #include "robobim/calibration/frontend.h"
 #include "robobim/calibration/sim_drive.h"
 #include "robobim/common/robot_model.h"
+#include "robobim/ros/conversions.h"
+#include "robobim/ros/point_cloud.h"
 
 #include <nav_msgs/Odometry.h>
 #include <rosbag/bag.h>
@@ -14,7 +16,6 @@
 #include <sensor_msgs/JointState.h>
 #include <sensor_msgs/LaserScan.h>
 #include <sensor_msgs/PointCloud2.h>
-#include <sensor_msgs/point_cloud2_iterator.h>
 #include <tf2/utils.h>
 
 #include <sys/stat.h>
@@ -90,55 +91,6 @@ struct BagCounts {
   int skipped_wheel = 0, skipped_scan = 0, skipped_cloud = 0, skipped_gimbal = 0;
 };
 
-const sensor_msgs::PointField* findField(const sensor_msgs::PointCloud2& c, const std::string& name) {
-  for (const auto& f : c.fields)
-    if (f.name == name) return &f;
-  return nullptr;
-}
-
-// x y z (float32) and time (float32 or float64, seconds after header.stamp)
-// of a cloud; false with the reason when a field is missing or of another type.
-bool cloudPoints(const sensor_msgs::PointCloud2& c, std::vector<Eigen::Vector4f>* pts, std::string* why) {
-  using sensor_msgs::PointField;
-  for (const char* n : {"x", "y", "z"}) {
-    const PointField* f = findField(c, n);
-    if (!f) {
-      *why = std::string("no '") + n + "' field";
-      return false;
-    }
-    if (f->datatype != PointField::FLOAT32) {
-      *why = std::string("field '") + n + "' is not float32";
-      return false;
-    }
-  }
-  const PointField* t = findField(c, "time");
-  if (!t) {
-    *why = "no 'time' field (per-point time after header.stamp, as velodyne_pointcloud's PointXYZIRT)";
-    return false;
-  }
-  if (t->datatype != PointField::FLOAT32 && t->datatype != PointField::FLOAT64) {
-    *why = "field 'time' is neither float32 nor float64";
-    return false;
-  }
-  const size_t n = static_cast<size_t>(c.width) * c.height;
-  if (c.point_step == 0 || c.data.size() < (n ? (n - 1) * c.point_step : 0) ||
-      (c.height > 0 && c.data.size() < static_cast<size_t>(c.row_step) * c.height)) {
-    *why = "data shorter than width x height x point_step";
-    return false;
-  }
-  pts->clear();
-  pts->reserve(n);
-  sensor_msgs::PointCloud2ConstIterator<float> x(c, "x"), y(c, "y"), z(c, "z");
-  if (t->datatype == PointField::FLOAT32) {
-    sensor_msgs::PointCloud2ConstIterator<float> tt(c, "time");
-    for (; x != x.end(); ++x, ++y, ++z, ++tt) pts->emplace_back(*x, *y, *z, *tt);
-  } else {
-    sensor_msgs::PointCloud2ConstIterator<double> tt(c, "time");
-    for (; x != x.end(); ++x, ++y, ++z, ++tt) pts->emplace_back(*x, *y, *z, static_cast<float>(*tt));
-  }
-  return true;
-}
-
 // Feeds the front-ends from a bag. Stamps are the messages' header stamps
 // (the sensors' time, what the time offsets are relative to), never the bag
 // (arrival) time; the bag's order is arrival order, each stream in its own
@@ -191,16 +143,14 @@ BagCounts readBag(const std::string& path, const BagTopics& topics, CalibrationF
           log << "warning: " << topic << " is in frame '" << s->header.frame_id << "', the URDF's nav LiDAR is '"
               << nav_frame << "' (calibrating it as " << nav_frame << ")\n";
         }
-        odometry::LaserScan2D l;
-        l.stamp = s->header.stamp.toSec();
-        l.angle_min = s->angle_min;
-        l.angle_increment = s->angle_increment;
-        l.time_increment = s->time_increment;
-        l.range_min = s->range_min;
-        l.range_max = s->range_max;
-        l.ranges = s->ranges;
-        fe->addNavScan(l);
-        ++n.scan;
+        LaserScan2D l;
+        const std::string bad = ros_adapter::fromMsg(*s, &l);
+        if (!bad.empty()) {
+          warn(&n.skipped_scan, topic, bad);
+        } else {
+          fe->addNavScan(l);
+          ++n.scan;
+        }
       }
     } else if (topic == topics.cloud) {
       auto c = m.instantiate<sensor_msgs::PointCloud2>();
@@ -209,7 +159,7 @@ BagCounts readBag(const std::string& path, const BagTopics& topics, CalibrationF
         warn(&n.skipped_cloud, topic, "not sensor_msgs/PointCloud2 (" + m.getDataType() + ")");
       } else if (c->header.stamp.isZero()) {
         warn(&n.skipped_cloud, topic, "header.stamp is zero");
-      } else if (!cloudPoints(*c, &pts, &why)) {
+      } else if (!(why = ros_adapter::xyzTimePoints(*c, &pts)).empty()) {
         warn(&n.skipped_cloud, topic, why);
       } else {
         if (!warned_lidar_frame && !lidar_frame.empty() && c->header.frame_id != lidar_frame) {

@@ -3,11 +3,10 @@
 // calibrate` writes it next to the YAML. description.launch uses it when
 // `calibration:=` is a .yaml file (robot_description from <param command=>).
 #include "robobim/calibration/calibration_io.h"
+#include "robobim/common/file_io.h"
 #include "robobim/common/robot_model.h"
 
-#include <fstream>
 #include <iostream>
-#include <sstream>
 #include <string>
 
 using namespace robobim;
@@ -41,11 +40,11 @@ int main(int argc, char** argv) {
   if (urdf.empty()) urdf = pkg + "/urdf/robobim.urdf";
   try {
     const RobotModel model = RobotModel::load(urdf, pkg + "/config/robot.yaml");
-    const CalibrationParameters p = readCalibrationParameters(yaml, CalibrationParameters::fromRobotModel(model));
-    std::ifstream in(urdf);
-    std::stringstream xml;
-    xml << in.rdbuf();
-    std::cout << calibratedUrdf(xml.str(), p);
+    // Strict: unknown keys and links, non-finite numbers, duplicate keys are refused.
+    const CalibrationFile file = CalibrationFile::load(yaml, &model);
+    if (file.empty()) throw std::runtime_error(yaml + ": no mount, offset or wheel scale in it (not a calibration.yaml?)");
+    const CalibrationParameters p = fromCalibrationFile(file, CalibrationParameters::fromRobotModel(model));
+    std::cout << calibratedUrdf(readFile(urdf, "URDF"), p);
   } catch (const std::exception& e) {
     std::cerr << "robobim calibrated-urdf: " << e.what() << "\n";
     return 1;

@@ -8,6 +8,7 @@
 #include <cmath>
 
 namespace robobim {
+namespace gimbal {
 
 class JointSweepNodelet : public nodelet::Nodelet {
  private:
@@ -53,6 +54,7 @@ class JointSweepNodelet : public nodelet::Nodelet {
   ros::Timer timer_;
 };
 
+}  // namespace gimbal
 }  // namespace robobim
 
-PLUGINLIB_EXPORT_CLASS(robobim::JointSweepNodelet, nodelet::Nodelet)
+PLUGINLIB_EXPORT_CLASS(robobim::gimbal::JointSweepNodelet, nodelet::Nodelet)
