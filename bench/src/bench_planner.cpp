@@ -32,12 +32,13 @@
 
 #include "robobim/common/robot_model.h"
 #include "robobim/planning/guide.h"
-#include "robobim/planning/ompl_planner.h"
+#include "ompl_planner.h"
 #include "robobim/planning/planner.h"
 
 namespace ob = ompl::base;
 namespace oc = ompl::control;
 namespace og = ompl::geometric;
+using namespace robobim;
 using namespace robobim::planning;
 using Clock = std::chrono::steady_clock;
 
@@ -84,7 +85,7 @@ std::vector<Query> makeQueries(const std::string& name, const std::string& queri
   uint64_t seed = 1;
   int count = 50;
   double min_distance = 3.0;
-  const OccupancyGrid& g = cc.grid();
+  const OccupancyGrid2D& g = cc.grid();
   if (!queries_yaml.empty()) {
     const YAML::Node q = YAML::LoadFile(queries_yaml);
     seed = q["seed"].as<uint64_t>();
@@ -342,7 +343,7 @@ int main(int argc, char** argv) {
     const size_t colon = spec.find(':');
     const std::string yaml = spec.substr(0, colon);
     const std::string queries_yaml = colon == std::string::npos ? "" : spec.substr(colon + 1);
-    const OccupancyGrid grid = loadMapServerMap(yaml);
+    const OccupancyGrid2D grid = loadMapServerMap(yaml);
     ours.setMap(grid);
     auto cc = std::const_pointer_cast<CollisionChecker>(ours.checker());
     auto fs = std::make_shared<FreeSpaceIndex>(cc);

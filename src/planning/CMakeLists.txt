@@ -1,11 +1,11 @@
 # planning: kinodynamic RRT* + state-lattice refinement, trajectory, tracker.
 # OMPL (template-heavy, boost) is included by steering.cpp, ompl_planner.cpp
-# and planner.cpp only; no public header but ompl_planner.h includes it.
+# and planner.cpp only, through the private header src/planning/ompl_planner.h;
+# no public header includes it.
 find_package(ompl REQUIRED)
 find_package(octomap REQUIRED)
 
 add_library(robobim_planning
-  occupancy_grid.cpp
   collision.cpp
   steering.cpp
   guide.cpp
@@ -16,8 +16,8 @@ add_library(robobim_planning
   planner.cpp
   octomap_grid.cpp
 )
-# OMPL stays private: only ompl_planner.h (used by the planner's sources and
-# the benchmark) includes it.
+# OMPL stays private: only the private ompl_planner.h (used by the planner's
+# sources and the benchmark) includes it.
 target_include_directories(robobim_planning SYSTEM PRIVATE ${OMPL_INCLUDE_DIRS})
 target_include_directories(robobim_planning SYSTEM PRIVATE ${YAML_CPP_INCLUDE_DIR} ${OCTOMAP_INCLUDE_DIRS})
 target_link_libraries(robobim_planning robobim_common ${OMPL_LIBRARIES} ${YAML_CPP_LIBRARIES}
@@ -34,7 +34,7 @@ install(TARGETS robobim_planning_nodelet
   ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION})
 
-robobim_add_tool(plan plan_tool.cpp LIBS robobim_planning)
+robobim_add_tool(plan tools/plan_tool.cpp LIBS robobim_planning)
 # Publishes a simulator world's grid on /map (runs the sim's world-grid).
 catkin_install_python(PROGRAMS ${PROJECT_SOURCE_DIR}/nodes/world_map_publisher
   DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
@@ -52,6 +52,7 @@ endif()
 robobim_add_bench(planner ${PROJECT_SOURCE_DIR}/bench/src/bench_planner.cpp
                   LIBS robobim_planning ${YAML_CPP_LIBRARIES})
 target_include_directories(bench_planner SYSTEM PRIVATE ${YAML_CPP_INCLUDE_DIR} ${OMPL_INCLUDE_DIRS})
+target_include_directories(bench_planner PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})  # ompl_planner.h
 
 if(CATKIN_ENABLE_TESTING)
   robobim_add_rostest(test/integration/planner_service.test DEPENDENCIES robobim_planning_nodelet)

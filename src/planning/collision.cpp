@@ -246,7 +246,7 @@ bool forEachCellInConvexPolygon(const std::vector<Eigen::Vector2d>& poly, double
 
 // --------------------------------------------------------- CollisionChecker
 
-CollisionChecker::CollisionChecker(const OccupancyGrid& grid, const Footprint& footprint,
+CollisionChecker::CollisionChecker(const OccupancyGrid2D& grid, const Footprint& footprint,
                                    const CollisionOptions& options)
     : grid_(grid), footprint_(footprint), options_(options) {
   grid_.validate();

@@ -14,7 +14,7 @@ constexpr double kHalfDiagonal = 0.70710678118654752;
 
 FreeSpaceIndex::FreeSpaceIndex(std::shared_ptr<const CollisionChecker> checker)
     : checker_(std::move(checker)) {
-  const OccupancyGrid& g = checker_->grid();
+  const OccupancyGrid2D& g = checker_->grid();
   // A free pose keeps the inflated footprint's inscribed disk free, so the
   // cell of its centre is at least (radius - half a cell diagonal) from the
   // nearest obstacle cell centre.
@@ -48,7 +48,7 @@ Pose2 FreeSpaceIndex::baseFromCentre(const Eigen::Vector2d& centre, double yaw) 
 
 CentreGuide FreeSpaceIndex::guide(const Pose2& start, const Pose2& goal) const {
   CentreGuide out;
-  const OccupancyGrid& g = checker_->grid();
+  const OccupancyGrid2D& g = checker_->grid();
   const double res = g.resolution;
   auto cellNear = [&](const Pose2& p, int& ci, int& cj) {
     const Eigen::Vector2d c = centreOf(p);

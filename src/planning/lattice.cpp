@@ -355,7 +355,7 @@ LatticeResult LatticePlanner::plan(const Pose2& start, const Pose2& goal,
     return result;
   };
   const CollisionChecker& cc = *checker_;
-  const OccupancyGrid& grid = cc.grid();
+  const OccupancyGrid2D& grid = cc.grid();
   const double res = grid.resolution;
   const LatticeOptions& lo = lattice_->options();
   const bool reverse_ok = lo.allow_reverse && options_.allow_reverse;

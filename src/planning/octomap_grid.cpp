@@ -39,7 +39,7 @@ double robotHeight(const RobotModel& model) {
   return top;
 }
 
-OccupancyGrid octomapToGrid(const std::string& path, const OctomapSlab& slab) {
+OccupancyGrid2D octomapToGrid(const std::string& path, const OctomapSlab& slab) {
   if (!(slab.z_max > slab.z_min)) throw MapLoadError("octomap slab: z_max must be > z_min");
   std::unique_ptr<octomap::AbstractOcTree> abstract;
   std::unique_ptr<octomap::OcTree> tree;
@@ -58,7 +58,7 @@ OccupancyGrid octomapToGrid(const std::string& path, const OctomapSlab& slab) {
   double x0, y0, z0, x1, y1, z1;
   tree->getMetricMin(x0, y0, z0);
   tree->getMetricMax(x1, y1, z1);
-  OccupancyGrid g;
+  OccupancyGrid2D g;
   g.resolution = slab.resolution > 0 ? slab.resolution : tree->getResolution();
   g.origin = Pose2(std::floor(x0 / g.resolution) * g.resolution, std::floor(y0 / g.resolution) * g.resolution, 0);
   g.width = std::max(1, static_cast<int>(std::ceil((x1 - g.origin.x) / g.resolution)));
@@ -86,7 +86,7 @@ OccupancyGrid octomapToGrid(const std::string& path, const OctomapSlab& slab) {
   return g;
 }
 
-void addObstacles(OccupancyGrid& grid, const OccupancyGrid& obstacles) {
+void addObstacles(OccupancyGrid2D& grid, const OccupancyGrid2D& obstacles) {
   const double c = std::cos(grid.origin.yaw), s = std::sin(grid.origin.yaw);
   const double oc = std::cos(obstacles.origin.yaw), os = std::sin(obstacles.origin.yaw);
   for (int j = 0; j < grid.height; ++j)

@@ -1,4 +1,4 @@
-#include "robobim/planning/ompl_planner.h"
+#include "ompl_planner.h"
 
 #include <ompl/base/PlannerData.h>
 #include <ompl/base/goals/GoalSampleableRegion.h>
@@ -86,7 +86,7 @@ ob::SpaceInformationPtr makeSpaceInformation(std::shared_ptr<const CollisionChec
     space = std::make_shared<ob::ReedsSheppStateSpace>(turning_radius);
   else
     space = std::make_shared<ob::DubinsStateSpace>(turning_radius, false);
-  const OccupancyGrid& g = checker->grid();
+  const OccupancyGrid2D& g = checker->grid();
   double xmin = 1e300, ymin = 1e300, xmax = -1e300, ymax = -1e300;
   for (double gx : {0.0, g.width * g.resolution})
     for (double gy : {0.0, g.height * g.resolution}) {

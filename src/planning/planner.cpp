@@ -13,7 +13,7 @@
 
 #include "robobim/common/robot_model.h"
 #include "robobim/planning/guide.h"
-#include "robobim/planning/ompl_planner.h"
+#include "ompl_planner.h"
 
 namespace robobim {
 namespace planning {
@@ -180,7 +180,7 @@ PathPlanner::PathPlanner(const Footprint& footprint, const ChassisParams& chassi
 
 PathPlanner::~PathPlanner() = default;
 
-void PathPlanner::setMap(const OccupancyGrid& grid) {
+void PathPlanner::setMap(const OccupancyGrid2D& grid) {
   Impl& m = *impl_;
   const auto old = m.context();
   auto ctx = std::make_shared<MapContext>();

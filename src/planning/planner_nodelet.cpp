@@ -41,11 +41,11 @@ namespace pl = planning;
 
 namespace {
 
-pl::Pose2 toPose2(const geometry_msgs::Pose& p) {
+Pose2 toPose2(const geometry_msgs::Pose& p) {
   return {p.position.x, p.position.y, tf2::getYaw(p.orientation)};
 }
 
-geometry_msgs::Pose toPoseMsg(const pl::Pose2& p) {
+geometry_msgs::Pose toPoseMsg(const Pose2& p) {
   geometry_msgs::Pose m;
   m.position.x = p.x;
   m.position.y = p.y;
@@ -56,8 +56,8 @@ geometry_msgs::Pose toPoseMsg(const pl::Pose2& p) {
 }
 
 // nav_msgs/OccupancyGrid -> core grid; throws std::invalid_argument.
-pl::OccupancyGrid fromMsg(const nav_msgs::OccupancyGrid& msg) {
-  pl::OccupancyGrid g;
+OccupancyGrid2D fromMsg(const nav_msgs::OccupancyGrid& msg) {
+  OccupancyGrid2D g;
   g.width = static_cast<int>(msg.info.width);
   g.height = static_cast<int>(msg.info.height);
   g.resolution = msg.info.resolution;
@@ -70,7 +70,7 @@ pl::OccupancyGrid fromMsg(const nav_msgs::OccupancyGrid& msg) {
   tf2::Matrix3x3(tq.normalized()).getRPY(roll, pitch, yaw);
   if (std::abs(roll) > 1e-3 || std::abs(pitch) > 1e-3)
     throw std::invalid_argument("map origin is tilted (roll/pitch): a 2D grid must lie in the ground plane");
-  g.origin = pl::Pose2(msg.info.origin.position.x, msg.info.origin.position.y, yaw);
+  g.origin = Pose2(msg.info.origin.position.x, msg.info.origin.position.y, yaw);
   g.data = msg.data;
   g.validate();
   return g;
@@ -100,7 +100,7 @@ class PlannerNodelet : public nodelet::Nodelet {
 
  private:
   struct Job {
-    pl::Pose2 goal;
+    Pose2 goal;
     bool forward_only = false;
     std::string reason;
   };
@@ -174,7 +174,7 @@ class PlannerNodelet : public nodelet::Nodelet {
       slab.z_max = pl::robotHeight(model_);
       pnh.param("octomap_z_max", slab.z_max, slab.z_max);
       try {
-        octomap_obstacles_.reset(new pl::OccupancyGrid(pl::octomapToGrid(octomap_file, slab)));
+        octomap_obstacles_.reset(new OccupancyGrid2D(pl::octomapToGrid(octomap_file, slab)));
         NODELET_INFO("octomap %s: obstacles between z %.2f and %.2f m overlay the map",
                      octomap_file.c_str(), slab.z_min, slab.z_max);
       } catch (const std::exception& e) {
@@ -185,7 +185,7 @@ class PlannerNodelet : public nodelet::Nodelet {
     pnh.param<std::string>("map_file", map_file, "");
     if (!map_file.empty()) {
       try {
-        pl::OccupancyGrid g = pl::loadMapServerMap(map_file);
+        OccupancyGrid2D g = loadMapServerMap(map_file);
         if (octomap_obstacles_) pl::addObstacles(g, *octomap_obstacles_);
         planner_->setMap(g);
         noteMap(g, "file " + map_file);
@@ -236,7 +236,7 @@ class PlannerNodelet : public nodelet::Nodelet {
     }
   }
 
-  void publishMapFile(ros::NodeHandle& nh, const pl::OccupancyGrid& g) {
+  void publishMapFile(ros::NodeHandle& nh, const OccupancyGrid2D& g) {
     map_pub_ = nh.advertise<nav_msgs::OccupancyGrid>("map", 1, true);
     nav_msgs::OccupancyGrid m;
     m.header.frame_id = map_frame_;
@@ -250,7 +250,7 @@ class PlannerNodelet : public nodelet::Nodelet {
     map_pub_.publish(m);
   }
 
-  void noteMap(const pl::OccupancyGrid& g, const std::string& source) {
+  void noteMap(const OccupancyGrid2D& g, const std::string& source) {
     std::lock_guard<std::mutex> lock(state_mutex_);
     map_info_ = std::to_string(g.width) + " x " + std::to_string(g.height) + " cells at " +
                 std::to_string(g.resolution) + " m from " + source;
@@ -261,7 +261,7 @@ class PlannerNodelet : public nodelet::Nodelet {
 
   void mapCallback(const nav_msgs::OccupancyGrid::ConstPtr& msg) {
     try {
-      pl::OccupancyGrid g = fromMsg(*msg);
+      OccupancyGrid2D g = fromMsg(*msg);
       if (octomap_obstacles_) pl::addObstacles(g, *octomap_obstacles_);
       planner_->setMap(g);
       noteMap(g, octomap_obstacles_ ? "/map + octomap" : "/map");
@@ -272,7 +272,7 @@ class PlannerNodelet : public nodelet::Nodelet {
     }
   }
 
-  bool toMapFrame(const geometry_msgs::PoseStamped& in, pl::Pose2& out, std::string& error) {
+  bool toMapFrame(const geometry_msgs::PoseStamped& in, Pose2& out, std::string& error) {
     const auto& q = in.pose.orientation;
     if (!std::isfinite(in.pose.position.x) || !std::isfinite(in.pose.position.y) ||
         !(q.x * q.x + q.y * q.y + q.z * q.z + q.w * q.w > 0.25)) {
@@ -295,7 +295,7 @@ class PlannerNodelet : public nodelet::Nodelet {
     }
   }
 
-  bool currentPose(pl::Pose2& pose, std::string& error) {
+  bool currentPose(Pose2& pose, std::string& error) {
     try {
       const auto t = tf_buffer_->lookupTransform(map_frame_, base_frame_, ros::Time(0));
       if (pose_timeout_ > 0 && !t.header.stamp.isZero() &&
@@ -313,7 +313,7 @@ class PlannerNodelet : public nodelet::Nodelet {
   }
 
   void goalCallback(const geometry_msgs::PoseStamped::ConstPtr& msg) {
-    pl::Pose2 goal;
+    Pose2 goal;
     std::string error;
     if (!toMapFrame(*msg, goal, error)) {
       NODELET_ERROR_THROTTLE(2.0, "goal rejected: %s", error.c_str());
@@ -351,7 +351,7 @@ class PlannerNodelet : public nodelet::Nodelet {
         job = job_;
         has_job_ = false;
       }
-      pl::Pose2 start;
+      Pose2 start;
       std::string error;
       setState("planning", job.reason);
       if (!currentPose(start, error)) {
@@ -487,7 +487,7 @@ class PlannerNodelet : public nodelet::Nodelet {
     auto fp = base("goal_footprint", visualization_msgs::Marker::LINE_STRIP, 0.02);
     fp.color = rgba(0.9f, 0.1f, 0.9f);
     if (!r.path.empty()) {
-      const pl::Pose2 g = r.path.back().pose;
+      const Pose2 g = r.path.back().pose;
       const double c = std::cos(g.yaw), s = std::sin(g.yaw);
       const auto& poly = planner_->footprint().polygon();
       for (size_t k = 0; k <= poly.size(); ++k) {
@@ -599,7 +599,7 @@ class PlannerNodelet : public nodelet::Nodelet {
     }
     if (tracker_->state() != pl::TrackerState::Tracking) return;
 
-    pl::Pose2 pose;
+    Pose2 pose;
     std::string error;
     if (!currentPose(pose, error)) {
       NODELET_WARN_THROTTLE(2.0, "stopping: %s", error.c_str());
@@ -755,7 +755,7 @@ class PlannerNodelet : public nodelet::Nodelet {
   double control_rate_ = 20, pose_timeout_ = 0.5, blocked_check_period_ = 0.5;
   bool publish_debug_ = true;
   RobotModel model_;
-  std::unique_ptr<pl::OccupancyGrid> octomap_obstacles_;
+  std::unique_ptr<OccupancyGrid2D> octomap_obstacles_;
   std::unique_ptr<pl::PathPlanner> planner_;
   std::unique_ptr<pl::TrajectoryTracker> tracker_;  // control loop only
   PlannerConfig config_;
@@ -782,7 +782,7 @@ class PlannerNodelet : public nodelet::Nodelet {
   std::mutex state_mutex_;
   std::unique_ptr<pl::Trajectory> pending_trajectory_;
   std::unique_ptr<pl::Path> pending_path_;
-  pl::Pose2 goal_;
+  Pose2 goal_;
   bool have_goal_ = false, forward_only_ = false, map_changed_ = false, stop_requested_ = false;
   int replans_ = 0, plans_ = 0, plan_failures_ = 0, goals_reached_ = 0, tracking_failures_ = 0;
   std::string map_info_ = "none", last_plan_status_ = "none", last_plan_message_;

@@ -10,6 +10,20 @@
 namespace robobim {
 namespace planning {
 
+int countCusps(const Path& path) {
+  int cusps = 0;
+  for (size_t i = 1; i < path.size(); ++i)
+    if (path[i].direction != path[i - 1].direction) ++cusps;
+  return cusps;
+}
+
+double pathLength(const Path& path) {
+  double l = 0;
+  for (size_t i = 1; i < path.size(); ++i)
+    l += std::hypot(path[i].pose.x - path[i - 1].pose.x, path[i].pose.y - path[i - 1].pose.y);
+  return l;
+}
+
 TrajectoryLimits TrajectoryLimits::fromChassis(const ChassisParams& c) {
   TrajectoryLimits l;
   l.max_speed = c.max_speed;

@@ -5,10 +5,11 @@
 
 #include <random>
 
-#include "planning_test_utils.h"
+#include "planning_test_util.h"
 #include "robobim/planning/collision.h"
 #include "robobim/planning/steering.h"
 
+using namespace robobim;
 using namespace robobim::planning;
 using namespace planning_test;
 
@@ -99,7 +100,7 @@ TEST(CollisionTest, AgreesWithBruteForceOnRandomGridsAndPoses) {
   const Footprint fp = Footprint::fromRobotModel(robot());
   std::mt19937 rng(11);
   for (int trial = 0; trial < 4; ++trial) {
-    OccupancyGrid g = makeGrid(80, 60);
+    OccupancyGrid2D g = makeGrid(80, 60);
     for (int k = 0; k < 25; ++k) {
       const int i = rng() % 80, j = rng() % 60;
       g.at(i, j) = (k % 5 == 0) ? -1 : 100;
@@ -128,7 +129,7 @@ TEST(CollisionTest, AgreesWithBruteForceOnRandomGridsAndPoses) {
 
 TEST(CollisionTest, OrientedFootprintIsNotCentredOnBaseLink) {
   const Footprint fp = Footprint::fromRobotModel(robot());
-  OccupancyGrid g = makeGrid(100, 100);
+  OccupancyGrid2D g = makeGrid(100, 100);
   // One obstacle cell 0.55 m ahead of base_link at (2.5, 2.5): inside the
   // footprint when facing it (front overhang 0.75 m), clear when facing away
   // (rear overhang 0.15 m + margin).
@@ -143,7 +144,7 @@ TEST(CollisionTest, OrientedFootprintIsNotCentredOnBaseLink) {
 
 TEST(CollisionTest, UnknownCellsAndThresholdFollowOptions) {
   const Footprint fp = Footprint::fromRobotModel(robot());
-  OccupancyGrid g = makeGrid(80, 80);
+  OccupancyGrid2D g = makeGrid(80, 80);
   fillRect(g, 1.0, 1.0, 2.0, 2.0, -1);
   fillRect(g, 0.0, 2.5, 3.0, 3.0, 40);
   CollisionOptions o;
@@ -159,7 +160,7 @@ TEST(CollisionTest, UnknownCellsAndThresholdFollowOptions) {
 TEST(CollisionTest, RotatedGridOrigin) {
   const Footprint fp = Footprint::fromRobotModel(robot());
   // Grid frame rotated by +90 deg and shifted: the grid's x axis is the map's y axis.
-  OccupancyGrid g = makeGrid(80, 80, 0.05, 0, Pose2(10.0, 0.0, M_PI / 2));
+  OccupancyGrid2D g = makeGrid(80, 80, 0.05, 0, Pose2(10.0, 0.0, M_PI / 2));
   fillRect(g, 1.9, 1.9, 2.1, 2.1);  // grid (2, 2) = map (8, 2)
   const CollisionChecker cc(g, fp);
   const Pose2 in_grid(2.0, 2.0, 0.0);
@@ -173,7 +174,7 @@ TEST(CollisionTest, RotatedGridOrigin) {
 
 TEST(CollisionTest, CurveCheckCatchesObstaclesBetweenSparseSamples) {
   const Footprint fp = Footprint::fromRobotModel(robot());
-  OccupancyGrid g = makeGrid(120, 60);
+  OccupancyGrid2D g = makeGrid(120, 60);
   // A single obstacle cell that only the middle of a 3 m drive clips with
   // the front-left corner.
   fillRect(g, 3.26, 1.81, 3.29, 1.84);
@@ -192,7 +193,7 @@ TEST(CollisionTest, CurveCheckCatchesObstaclesBetweenSparseSamples) {
 TEST(CollisionTest, CertifiedCurvesNeverTouchObstaclesWhenSampledDensely) {
   const Footprint fp = Footprint::fromRobotModel(robot());
   std::mt19937 rng(17);
-  OccupancyGrid g = makeGrid(120, 120);
+  OccupancyGrid2D g = makeGrid(120, 120);
   for (int k = 0; k < 20; ++k) g.at(rng() % 120, rng() % 120) = 100;
   const CollisionChecker cc(g, fp);
   SteeringFunction steer(1.14, true);
@@ -212,14 +213,14 @@ TEST(CollisionTest, CertifiedCurvesNeverTouchObstaclesWhenSampledDensely) {
 TEST(CollisionTest, FreeSpaceAndErrors) {
   const Footprint fp = Footprint::fromRobotModel(robot());
   EXPECT_FALSE(CollisionChecker(makeGrid(50, 50, 0.05, 100), fp).hasFreeSpace());
-  OccupancyGrid pocket = makeGrid(50, 50, 0.05, 100);
+  OccupancyGrid2D pocket = makeGrid(50, 50, 0.05, 100);
   fillRect(pocket, 1.0, 1.0, 1.4, 1.4, 0);  // 0.4 m pocket: smaller than the 0.62 m footprint
   EXPECT_FALSE(CollisionChecker(pocket, fp).hasFreeSpace());
   EXPECT_TRUE(CollisionChecker(makeGrid(50, 50), fp).hasFreeSpace());
   CollisionOptions bad;
   bad.margin = 0;
   EXPECT_THROW(CollisionChecker(makeGrid(10, 10), fp, bad), std::invalid_argument);
-  OccupancyGrid broken = makeGrid(10, 10);
+  OccupancyGrid2D broken = makeGrid(10, 10);
   broken.data.pop_back();
   EXPECT_THROW(CollisionChecker(broken, fp), std::invalid_argument);
 }

@@ -7,9 +7,9 @@
 #include <string>
 #include <unistd.h>
 
-#include "robobim/planning/occupancy_grid.h"
+#include "robobim/common/occupancy_grid.h"
 
-using namespace robobim::planning;
+using namespace robobim;
 
 namespace {
 
@@ -81,7 +81,7 @@ TEST(PgmTest, RejectsBadMagicAndTruncatedData) {
 TEST(MapServerTest, TrinaryValuesRowOrderAndOrigin) {
   TempDir d;
   d.file("m.pgm", pgm3x2());
-  const OccupancyGrid g = loadMapServerMap(d.file("m.yaml", yaml("m.pgm")));
+  const OccupancyGrid2D g = loadMapServerMap(d.file("m.yaml", yaml("m.pgm")));
   ASSERT_EQ(g.width, 3);
   ASSERT_EQ(g.height, 2);
   EXPECT_DOUBLE_EQ(g.resolution, 0.1);
@@ -101,13 +101,13 @@ TEST(MapServerTest, TrinaryValuesRowOrderAndOrigin) {
 TEST(MapServerTest, NegateAndScaleMode) {
   TempDir d;
   d.file("m.pgm", pgm3x2());
-  const OccupancyGrid n = loadMapServerMap(d.file("n.yaml", yaml("m.pgm", "negate: 1\n")));
+  const OccupancyGrid2D n = loadMapServerMap(d.file("n.yaml", yaml("m.pgm", "negate: 1\n")));
   EXPECT_EQ(n.at(0, 1), 0);    // black is free when negated
   EXPECT_EQ(n.at(1, 1), 100);
-  const OccupancyGrid s = loadMapServerMap(d.file("s.yaml", yaml("m.pgm", "mode: scale\n")));
+  const OccupancyGrid2D s = loadMapServerMap(d.file("s.yaml", yaml("m.pgm", "mode: scale\n")));
   EXPECT_GT(s.at(2, 0), 0);    // 128: occupancy between the thresholds, scaled
   EXPECT_LT(s.at(2, 0), 100);
-  const OccupancyGrid r = loadMapServerMap(d.file("r.yaml", yaml("m.pgm", "mode: raw\n")));
+  const OccupancyGrid2D r = loadMapServerMap(d.file("r.yaml", yaml("m.pgm", "mode: raw\n")));
   EXPECT_EQ(r.at(2, 0), -128);  // raw: the pixel value as a signed byte
 }
 
@@ -115,7 +115,7 @@ TEST(MapServerTest, ImagePathRelativeToYaml) {
   TempDir d;
   d.file("m.pgm", pgm3x2());
   ASSERT_EQ(std::system(("mkdir -p " + d.path() + "/sub").c_str()), 0);
-  const OccupancyGrid g = loadMapServerMap(d.file("sub/m.yaml", yaml("../m.pgm")));
+  const OccupancyGrid2D g = loadMapServerMap(d.file("sub/m.yaml", yaml("../m.pgm")));
   EXPECT_EQ(g.width, 3);
 }
 
@@ -143,7 +143,7 @@ TEST(MapServerTest, ErrorsNameTheProblem) {
 }
 
 TEST(OccupancyGridTest, ValidateCatchesInconsistentGrids) {
-  OccupancyGrid g;
+  OccupancyGrid2D g;
   g.width = 3;
   g.height = 2;
   g.resolution = 0.05;

@@ -5,9 +5,10 @@
 
 #include <random>
 
-#include "planning_test_utils.h"
+#include "planning_test_util.h"
 #include "robobim/planning/lattice.h"
 
+using namespace robobim;
 using namespace robobim::planning;
 using namespace planning_test;
 
@@ -83,7 +84,7 @@ TEST(LatticeTest, PrimitivesFollowTheRobotParameters) {
 TEST(LatticeTest, SweptCellsAreASoundCollisionTest) {
   const Footprint fp = Footprint::fromRobotModel(robot());
   std::mt19937 rng(9);
-  OccupancyGrid g = makeGrid(140, 140);
+  OccupancyGrid2D g = makeGrid(140, 140);
   for (int k = 0; k < 30; ++k) g.at(rng() % 140, rng() % 140) = 100;
   auto cc = std::make_shared<CollisionChecker>(g, fp);
   auto lat = std::make_shared<StateLattice>(options());
@@ -111,7 +112,7 @@ TEST(LatticeTest, SweptCellsAreASoundCollisionTest) {
 
 TEST(LatticeTest, SearchFindsACollisionFreePathAroundACorner) {
   // L-shaped 1.6 m corridor: east along y in [0.2, 1.8], then north along x in [6.2, 7.8].
-  OccupancyGrid g = makeGrid(170, 170, 0.05, 100);
+  OccupancyGrid2D g = makeGrid(170, 170, 0.05, 100);
   fillRect(g, 0.2, 0.2, 7.8, 1.8, 0);
   fillRect(g, 6.2, 0.2, 7.8, 8.3, 0);
   const Footprint fp = Footprint::fromRobotModel(robot());
@@ -141,7 +142,7 @@ TEST(LatticeTest, SearchFindsACollisionFreePathAroundACorner) {
 }
 
 TEST(LatticeTest, ShortcutStraightensAZigzag) {
-  OccupancyGrid g = makeGrid(200, 100);
+  OccupancyGrid2D g = makeGrid(200, 100);
   const Footprint fp = Footprint::fromRobotModel(robot());
   const CollisionChecker cc(g, fp);
   SteeringFunction steer(1.14, true);

@@ -7,10 +7,11 @@
 #include <cstdio>
 #include <unistd.h>
 
-#include "planning_test_utils.h"
+#include "planning_test_util.h"
 #include "robobim/planning/octomap_grid.h"
 #include "robobim/planning/planner.h"
 
+using namespace robobim;
 using namespace robobim::planning;
 using namespace planning_test;
 
@@ -39,7 +40,7 @@ std::string writeRoom() {
   return path;
 }
 
-int8_t valueAt(const OccupancyGrid& g, double x, double y) {
+int8_t valueAt(const OccupancyGrid2D& g, double x, double y) {
   return g.at(static_cast<int>(std::floor((x - g.origin.x) / g.resolution)),
               static_cast<int>(std::floor((y - g.origin.y) / g.resolution)));
 }
@@ -56,7 +57,7 @@ TEST(OctomapTest, SlabProjection) {
   const std::string path = writeRoom();
   OctomapSlab slab;
   slab.z_max = robotHeight(robot());
-  const OccupancyGrid g = octomapToGrid(path, slab);
+  const OccupancyGrid2D g = octomapToGrid(path, slab);
   std::remove(path.c_str());
   EXPECT_NEAR(g.resolution, 0.05, 1e-9);
   EXPECT_EQ(valueAt(g, 2.5, 1.5), 100) << "the table top is below the robot's height";
@@ -74,10 +75,10 @@ TEST(OctomapTest, ObstaclesOverlayAndPlanning) {
   const std::string path = writeRoom();
   OctomapSlab slab;
   slab.z_max = robotHeight(robot());
-  const OccupancyGrid obstacles = octomapToGrid(path, slab);
+  const OccupancyGrid2D obstacles = octomapToGrid(path, slab);
   std::remove(path.c_str());
   // A 2D map of the room that misses the table (a laser below its top).
-  OccupancyGrid g = makeGrid(80, 60, 0.05);
+  OccupancyGrid2D g = makeGrid(80, 60, 0.05);
   EXPECT_EQ(g.at(50, 30), 0);
   addObstacles(g, obstacles);
   EXPECT_EQ(g.at(50, 30), 100);  // (2.525, 1.525): under the table

@@ -3,9 +3,10 @@
 // and time-parametrised within the limits, on hand-made and benchmark maps.
 #include <gtest/gtest.h>
 
-#include "planning_test_utils.h"
+#include "planning_test_util.h"
 #include "robobim/planning/planner.h"
 
+using namespace robobim;
 using namespace robobim::planning;
 using namespace planning_test;
 
@@ -21,7 +22,7 @@ PlannerOptions quietOptions(unsigned seed = 7) {
 // footprint never touches an obstacle (every 1 cm along the path), the
 // curvature stays within the chassis' minimum turning radius and the
 // trajectory obeys the limits.
-void expectDrivable(const PathPlanner& planner, const OccupancyGrid& g, const PlanRequest& req,
+void expectDrivable(const PathPlanner& planner, const OccupancyGrid2D& g, const PlanRequest& req,
                     const PlanResult& r) {
   ASSERT_EQ(r.status, PlanStatus::Success) << r.message;
   ASSERT_GE(r.path.size(), 2u);
@@ -57,7 +58,7 @@ void expectDrivable(const PathPlanner& planner, const OccupancyGrid& g, const Pl
   EXPECT_TRUE(v.ends_at_rest);
 }
 
-OccupancyGrid benchMap(const std::string& name) {
+OccupancyGrid2D benchMap(const std::string& name) {
   return loadMapServerMap(kSrc + "/bench/maps/" + name + ".yaml");
 }
 
@@ -70,7 +71,7 @@ TEST(PlannerTest, ErrorCodes) {
   req.goal = Pose2(4.0, 1.0, 0.0);
   EXPECT_EQ(planner.plan(req).status, PlanStatus::InvalidRequest);  // no map yet
 
-  OccupancyGrid g = makeGrid(120, 60);
+  OccupancyGrid2D g = makeGrid(120, 60);
   fillRect(g, 2.95, 0.0, 3.05, 3.0);  // a wall from floor to ceiling: two rooms
   fillRect(g, 0.0, 2.2, 0.9, 3.0);
   planner.setMap(g);
@@ -101,7 +102,7 @@ TEST(PlannerTest, ErrorCodes) {
 
   planner.setMap(makeGrid(60, 60, 0.05, 100));
   EXPECT_EQ(planner.plan(req).status, PlanStatus::NoFreeSpace);
-  OccupancyGrid unknown = makeGrid(60, 60, 0.05, -1);
+  OccupancyGrid2D unknown = makeGrid(60, 60, 0.05, -1);
   planner.setMap(unknown);
   EXPECT_EQ(planner.plan(req).status, PlanStatus::NoFreeSpace);
   EXPECT_STREQ(toString(PlanStatus::NoFreeSpace), "no_free_space");
@@ -112,7 +113,7 @@ TEST(PlannerTest, NoPathFoundWithinTheBudgetWhenTheRobotCannotTurn) {
   // A corridor the robot fits in, but only facing along it: the goal faces
   // the other way and there is no room to turn, reversing is not allowed.
   PathPlanner planner(robot(), quietOptions());
-  OccupancyGrid g = makeGrid(200, 40, 0.05, 100);
+  OccupancyGrid2D g = makeGrid(200, 40, 0.05, 100);
   fillRect(g, 0.1, 0.6, 9.9, 1.4, 0);
   planner.setMap(g);
   PlanRequest req;
@@ -128,7 +129,7 @@ TEST(PlannerTest, NoPathFoundWithinTheBudgetWhenTheRobotCannotTurn) {
 TEST(PlannerTest, KeepsThePreviousMapWhenANewOneIsMalformed) {
   PathPlanner planner(robot(), quietOptions());
   planner.setMap(makeGrid(100, 60));
-  OccupancyGrid broken = makeGrid(100, 60);
+  OccupancyGrid2D broken = makeGrid(100, 60);
   broken.resolution = -1;
   EXPECT_THROW(planner.setMap(broken), std::invalid_argument);
   PlanRequest req;
@@ -140,7 +141,7 @@ TEST(PlannerTest, KeepsThePreviousMapWhenANewOneIsMalformed) {
 
 TEST(PlannerTest, OpenRoomForwardAndWithoutReverse) {
   PathPlanner planner(robot(), quietOptions());
-  OccupancyGrid g = makeGrid(160, 120);
+  OccupancyGrid2D g = makeGrid(160, 120);
   fillRect(g, 3.5, 0.0, 4.5, 3.8);  // a partition to drive around
   planner.setMap(g);
   PlanRequest req;
@@ -157,7 +158,7 @@ TEST(PlannerTest, OpenRoomForwardAndWithoutReverse) {
 
 TEST(PlannerTest, AisleOfTheBenchmark) {
   PathPlanner planner(robot(), quietOptions());
-  const OccupancyGrid g = benchMap("aisle");
+  const OccupancyGrid2D g = benchMap("aisle");
   planner.setMap(g);
   PlanRequest req;
   req.start = Pose2(1.5, 5.0, 0.0);      // west cross aisle
@@ -175,7 +176,7 @@ TEST(PlannerTest, AisleOfTheBenchmark) {
 
 TEST(PlannerTest, CulDeSacNeedsAThreePointTurn) {
   PathPlanner planner(robot(), quietOptions());
-  const OccupancyGrid g = benchMap("culdesac");
+  const OccupancyGrid2D g = benchMap("culdesac");
   planner.setMap(g);
   PlanRequest req;
   req.start = Pose2(12.0, 4.0, 0.0);   // facing the dead end of the 2.2 m corridor

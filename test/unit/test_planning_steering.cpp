@@ -6,6 +6,7 @@
 
 #include "robobim/planning/steering.h"
 
+using namespace robobim;
 using namespace robobim::planning;
 
 namespace {

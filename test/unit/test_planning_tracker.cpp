@@ -5,10 +5,11 @@
 
 #include <random>
 
-#include "planning_test_utils.h"
+#include "planning_test_util.h"
 #include "robobim/planning/planner.h"
 #include "robobim/planning/tracker.h"
 
+using namespace robobim;
 using namespace robobim::planning;
 using namespace planning_test;
 
@@ -65,7 +66,7 @@ SimResult simulate(TrajectoryTracker& tracker, Pose2 pose, const CollisionChecke
   return r;
 }
 
-PlanResult planOn(PathPlanner& planner, const OccupancyGrid& g, const Pose2& s, const Pose2& goal) {
+PlanResult planOn(PathPlanner& planner, const OccupancyGrid2D& g, const Pose2& s, const Pose2& goal) {
   planner.setMap(g);
   PlanRequest req;
   req.start = s;
@@ -80,7 +81,7 @@ TEST(TrackerTest, DrivesAThreePointTurnToTheGoal) {
   PlannerOptions o;
   o.rrt.seed = 3;
   PathPlanner planner(robot(), o);
-  const OccupancyGrid g = loadMapServerMap(kSrc + "/bench/maps/culdesac.yaml");
+  const OccupancyGrid2D g = loadMapServerMap(kSrc + "/bench/maps/culdesac.yaml");
   const Pose2 start(12.0, 4.0, 0.0), goal(10.0, 4.0, M_PI);
   PlanResult plan = planOn(planner, g, start, goal);
   ASSERT_EQ(plan.status, PlanStatus::Success) << plan.message;
@@ -116,7 +117,7 @@ TEST(TrackerTest, FollowsACurvedForwardPath) {
   PlannerOptions o;
   o.rrt.seed = 5;
   PathPlanner planner(robot(), o);
-  OccupancyGrid g = makeGrid(200, 160);
+  OccupancyGrid2D g = makeGrid(200, 160);
   fillRect(g, 4.0, 0.0, 5.0, 5.0);
   const Pose2 start(1.5, 1.5, 0.0), goal(8.0, 2.0, -M_PI / 2);
   const PlanResult plan = planOn(planner, g, start, goal);

@@ -2,10 +2,11 @@
 // steering-rate limits, standstill at cusps and at the ends.
 #include <gtest/gtest.h>
 
-#include "planning_test_utils.h"
+#include "planning_test_util.h"
 #include "robobim/planning/steering.h"
 #include "robobim/planning/trajectory.h"
 
+using namespace robobim;
 using namespace robobim::planning;
 
 namespace {

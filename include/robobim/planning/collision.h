@@ -10,7 +10,7 @@
 #include <memory>
 #include <vector>
 
-#include "robobim/planning/occupancy_grid.h"
+#include "robobim/common/occupancy_grid.h"
 #include "robobim/planning/types.h"
 
 namespace robobim {
@@ -99,7 +99,7 @@ struct CollisionOptions {
 class CollisionChecker {
  public:
   // Throws std::invalid_argument for an invalid grid or margin.
-  CollisionChecker(const OccupancyGrid& grid, const Footprint& footprint,
+  CollisionChecker(const OccupancyGrid2D& grid, const Footprint& footprint,
                    const CollisionOptions& options = CollisionOptions());
 
   // The inflated footprint (footprint + margin) touches no obstacle cell.
@@ -152,7 +152,7 @@ class CollisionChecker {
   Pose2 toMap(const Pose2& grid_pose) const;
   Eigen::Vector2i cellOf(const Pose2& map_pose) const;
 
-  const OccupancyGrid& grid() const { return grid_; }
+  const OccupancyGrid2D& grid() const { return grid_; }
   const DistanceField& field() const { return field_; }
   const Footprint& footprint() const { return footprint_; }
   const Footprint& inflatedFootprint() const { return inflated_; }
@@ -164,7 +164,7 @@ class CollisionChecker {
   double circleLowerBound(const Circle& c, const Pose2& pose_grid, double cos_yaw,
                           double sin_yaw) const;
 
-  OccupancyGrid grid_;
+  OccupancyGrid2D grid_;
   Footprint footprint_, inflated_;
   CollisionOptions options_;
   std::vector<uint8_t> obstacle_;

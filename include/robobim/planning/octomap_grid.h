@@ -5,7 +5,7 @@
 
 #include <string>
 
-#include "robobim/planning/occupancy_grid.h"
+#include "robobim/common/occupancy_grid.h"
 
 namespace robobim {
 class RobotModel;
@@ -25,12 +25,12 @@ double robotHeight(const RobotModel& model);
 // grid over the octree's x-y extent (axis-aligned, origin yaw 0): a cell is
 // occupied (100) when an occupied voxel in the slab overlaps it, free (0)
 // when only free voxels do, unknown (-1) otherwise. Throws MapLoadError.
-OccupancyGrid octomapToGrid(const std::string& path, const OctomapSlab& slab);
+OccupancyGrid2D octomapToGrid(const std::string& path, const OctomapSlab& slab);
 
 // Marks as occupied every cell of `grid` whose centre lies in an occupied
 // cell of `obstacles` (any resolution, origin or rotation). Other cells keep
 // their value.
-void addObstacles(OccupancyGrid& grid, const OccupancyGrid& obstacles);
+void addObstacles(OccupancyGrid2D& grid, const OccupancyGrid2D& obstacles);
 
 }  // namespace planning
 }  // namespace robobim

@@ -7,9 +7,9 @@
 #include <string>
 #include <vector>
 
+#include "robobim/common/occupancy_grid.h"
 #include "robobim/planning/collision.h"
 #include "robobim/planning/lattice.h"
-#include "robobim/planning/occupancy_grid.h"
 #include "robobim/planning/rrt_options.h"
 #include "robobim/planning/trajectory.h"
 #include "robobim/planning/types.h"
@@ -85,7 +85,7 @@ class PathPlanner {
   // Builds the distance field and free-space index (and, when the resolution
   // changes, the lattice primitives). Throws std::invalid_argument for a
   // malformed grid; the previous map stays in use then.
-  void setMap(const OccupancyGrid& grid);
+  void setMap(const OccupancyGrid2D& grid);
   bool hasMap() const;
   PlanResult plan(const PlanRequest& request) const;
 

@@ -41,7 +41,7 @@ const char* kUsage =
     "4 goal_in_collision, 5 no_free_space, 6 unreachable, 7 no_path_found,\n"
     "8 invalid_request.\n";
 
-bool parsePose(const std::string& s, robobim::planning::Pose2& p) {
+bool parsePose(const std::string& s, robobim::Pose2& p) {
   std::vector<double> v;
   std::stringstream ss(s);
   std::string item;
@@ -52,7 +52,7 @@ bool parsePose(const std::string& s, robobim::planning::Pose2& p) {
     v.push_back(d);
   }
   if (v.size() != 3) return false;
-  p = robobim::planning::Pose2(v[0], v[1], v[2]);
+  p = robobim::Pose2(v[0], v[1], v[2]);
   return true;
 }
 
@@ -95,6 +95,7 @@ int exitCode(robobim::planning::PlanStatus s) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  using namespace robobim;
   using namespace robobim::planning;
   std::string grid_path, urdf, robot_yaml, debug_path, octomap_path;
   Pose2 start, goal;
@@ -173,7 +174,7 @@ int main(int argc, char** argv) {
   req.start = start;
   req.goal = goal;
 
-  OccupancyGrid grid;
+  OccupancyGrid2D grid;
   std::unique_ptr<PathPlanner> planner;
   try {
     const std::string pkg = packageDir();
@@ -192,7 +193,7 @@ int main(int argc, char** argv) {
     if (!octomap_path.empty()) {
       OctomapSlab slab;
       slab.z_max = robotHeight(model);
-      const OccupancyGrid obstacles = octomapToGrid(octomap_path, slab);
+      const OccupancyGrid2D obstacles = octomapToGrid(octomap_path, slab);
       if (grid_path.empty()) {
         grid = obstacles;
       } else {

@@ -2,9 +2,9 @@
 // steering curves, refined on the state lattice, as an ompl::base::Planner,
 // and the SpaceInformation (Reeds-Shepp/Dubins space on the map, footprint
 // validity checker, certified curve motion validator) that OMPL's own
-// planners share in the benchmark. This header includes OMPL; only the
-// planner's sources, the benchmark and OMPL users include it. Everything
-// else uses robobim/planning/planner.h.
+// planners share in the benchmark. Private header (OMPL inside, kept out of
+// include/): only the planner's sources and the benchmark include it.
+// Everything else uses robobim/planning/planner.h.
 #pragma once
 
 #include <ompl/base/MotionValidator.h>

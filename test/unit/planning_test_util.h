@@ -7,23 +7,23 @@
 #include <string>
 #include <vector>
 
+#include "robobim/common/occupancy_grid.h"
 #include "robobim/common/robot_model.h"
 #include "robobim/planning/collision.h"
-#include "robobim/planning/occupancy_grid.h"
 
 namespace planning_test {
 
-using robobim::planning::OccupancyGrid;
-using robobim::planning::Pose2;
+using robobim::OccupancyGrid2D;
+using robobim::Pose2;
 
 inline const std::string kSrc = ROBOBIM_SOURCE_DIR;
 
 inline robobim::RobotModel robot() { return robobim::RobotModel::loadDefault(kSrc); }
 
 // width x height cells of `value`, resolution res, origin (ox, oy, oyaw).
-inline OccupancyGrid makeGrid(int w, int h, double res = 0.05, int8_t value = 0,
+inline OccupancyGrid2D makeGrid(int w, int h, double res = 0.05, int8_t value = 0,
                               Pose2 origin = Pose2()) {
-  OccupancyGrid g;
+  OccupancyGrid2D g;
   g.width = w;
   g.height = h;
   g.resolution = res;
@@ -33,7 +33,7 @@ inline OccupancyGrid makeGrid(int w, int h, double res = 0.05, int8_t value = 0,
 }
 
 // Marks cells whose centres lie in [x0, x1] x [y0, y1] (grid frame metres).
-inline void fillRect(OccupancyGrid& g, double x0, double y0, double x1, double y1,
+inline void fillRect(OccupancyGrid2D& g, double x0, double y0, double x1, double y1,
                      int8_t value = 100) {
   for (int j = 0; j < g.height; ++j)
     for (int i = 0; i < g.width; ++i) {
@@ -71,7 +71,7 @@ inline std::vector<Eigen::Vector2d> placed(const std::vector<Eigen::Vector2d>& p
 
 // Reference: the polygon (base_link frame) at `pose` (grid frame, origin 0)
 // touches an obstacle cell or leaves the grid.
-inline bool bruteForceHits(const OccupancyGrid& g, const std::vector<Eigen::Vector2d>& poly,
+inline bool bruteForceHits(const OccupancyGrid2D& g, const std::vector<Eigen::Vector2d>& poly,
                            const Pose2& pose, int occupied_threshold = 65,
                            bool unknown_is_obstacle = true) {
   const auto pw = placed(poly, pose);
