@@ -84,7 +84,7 @@
     </class>
   </library>
   <library path="lib/librobobim_planning_nodelet">
-    <class name="robobim/Planner" type="robobim::PlannerNodelet"
+    <class name="robobim/Planner" type="robobim::planning::PlannerNodelet"
            base_class_type="nodelet::Nodelet">
       <description>Kinodynamic RRT* + state-lattice planner for the Ackermann chassis on
         nav_msgs/OccupancyGrid, with a trajectory tracker publishing /cmd_vel. Goals from

@@ -1,6 +1,8 @@
 # robobim/Planner (src/planning/planner_nodelet.cpp), private parameters.
 # docs/planning.md explains each; `scripts/robobim plan --set help` lists the
-# core option names used under `options:`.
+# core option names used under `options:`. The defaults are the initialisers of
+# planning::PlannerNodeConfig / NavigatorConfig (include/robobim/planning/navigator.h);
+# this file shows the same values (test_planning_navigator checks).
 map_frame: map
 base_frame: base_link
 control_rate: 20.0            # [Hz] tracker / cmd_vel
@@ -8,6 +10,7 @@ pose_timeout: 0.5             # [s] older TF map->base_link stops the robot
 blocked_check_period: 0.5     # [s] re-check the rest of the path against the map
 publish_debug_markers: true   # RRT* tree, lattice expansions, path on /planner/markers
 map_file: ""                  # optional map_server YAML to plan on until /map arrives
+publish_map: false            # also publish map_file on /map (latched)
 octomap_file: ""              # optional OctoMap (.bt): its robot-height slab overlays every map
 octomap_z_min: 0.05           # [m] (octomap_z_max defaults to the robot's height from the URDF)
 

@@ -15,6 +15,7 @@ add_library(robobim_planning
   ompl_planner.cpp
   planner.cpp
   octomap_grid.cpp
+  navigator.cpp
 )
 # OMPL stays private: only the private ompl_planner.h (used by the planner's
 # sources and the benchmark) includes it.
@@ -26,9 +27,18 @@ install(TARGETS robobim_planning
   ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION})
 
+# Planning messages <-> the planning core (include/robobim/ros/planning_conversions.h):
+# part of the ROS adapter, apart from robobim_ros so that only planning nodes link the planner.
+add_library(robobim_ros_planning ${PROJECT_SOURCE_DIR}/src/ros/planning_conversions.cpp)
+target_link_libraries(robobim_ros_planning robobim_ros robobim_planning ${catkin_LIBRARIES})
+add_dependencies(robobim_ros_planning ${${PROJECT_NAME}_EXPORTED_TARGETS} ${catkin_EXPORTED_TARGETS})
+install(TARGETS robobim_ros_planning
+  ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
+  LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION})
+
 # Nodelet robobim/Planner (nodelet_plugins.xml).
 add_library(robobim_planning_nodelet planner_nodelet.cpp)
-target_link_libraries(robobim_planning_nodelet robobim_planning ${catkin_LIBRARIES})
+target_link_libraries(robobim_planning_nodelet robobim_ros_planning robobim_ros robobim_planning ${catkin_LIBRARIES})
 add_dependencies(robobim_planning_nodelet ${${PROJECT_NAME}_EXPORTED_TARGETS} ${catkin_EXPORTED_TARGETS})
 install(TARGETS robobim_planning_nodelet
   ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
@@ -41,7 +51,7 @@ catkin_install_python(PROGRAMS ${PROJECT_SOURCE_DIR}/nodes/world_map_publisher
 target_compile_definitions(robobim_plan PRIVATE ROBOBIM_DEFAULT_PACKAGE_DIR="${PROJECT_SOURCE_DIR}")
 
 if(CATKIN_ENABLE_TESTING)
-  foreach(t grid collision steering lattice trajectory planner tracker octomap)
+  foreach(t grid collision steering lattice trajectory planner tracker octomap navigator)
     robobim_add_gtest(test_planning_${t} ${PROJECT_SOURCE_DIR}/test/unit/test_planning_${t}.cpp
                       LIBS robobim_planning)
   endforeach()

@@ -2,6 +2,7 @@
 
 #include <ompl/base/ProblemDefinition.h>
 #include <ompl/util/Console.h>
+#include <yaml-cpp/yaml.h>
 
 #include <cerrno>
 #include <cmath>
@@ -118,6 +119,34 @@ void setPlannerOption(PlannerOptions& options, const std::string& name, const st
     }
   }
   throw std::invalid_argument("unknown planner option '" + name + "'");
+}
+
+namespace {
+
+void setOptionsUnder(PlannerOptions& options, const YAML::Node& node, const std::string& prefix,
+                     std::vector<std::string>* problems) {
+  if (node.IsMap()) {
+    for (const auto& kv : node) {
+      const std::string key = kv.first.as<std::string>();
+      setOptionsUnder(options, kv.second, prefix.empty() ? key : prefix + "." + key, problems);
+    }
+  } else if (node.IsScalar()) {
+    try {
+      setPlannerOption(options, prefix, node.Scalar());
+    } catch (const std::invalid_argument& e) {
+      problems->push_back(e.what());
+    }
+  } else {
+    problems->push_back("planner option '" + prefix + "': unsupported value type");
+  }
+}
+
+}  // namespace
+
+std::vector<std::string> setPlannerOptions(PlannerOptions& options, const YAML::Node& tree) {
+  std::vector<std::string> problems;
+  if (tree.IsDefined() && !tree.IsNull()) setOptionsUnder(options, tree, "", &problems);
+  return problems;
 }
 
 std::vector<std::string> plannerOptionNames() {

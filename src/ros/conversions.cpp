@@ -75,7 +75,8 @@ geometry_msgs::Quaternion yawQuaternion(double yaw) {
 }
 
 double yawOf(const geometry_msgs::Quaternion& q) {
-  return std::atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z));
+  // w^2 + x^2 - y^2 - z^2 (= 1 - 2 (y^2 + z^2) for a unit quaternion): any norm, as tf2::getYaw.
+  return std::atan2(2.0 * (q.w * q.z + q.x * q.y), q.w * q.w + q.x * q.x - q.y * q.y - q.z * q.z);
 }
 
 Pose2 toPose2(const geometry_msgs::Pose& p) { return {p.position.x, p.position.y, yawOf(p.orientation)}; }

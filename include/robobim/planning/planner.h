@@ -14,6 +14,10 @@
 #include "robobim/planning/trajectory.h"
 #include "robobim/planning/types.h"
 
+namespace YAML {
+class Node;
+}  // namespace YAML
+
 namespace robobim {
 class RobotModel;
 struct ChassisParams;
@@ -49,6 +53,10 @@ struct PlannerOptions {
 // an unknown name or a value that does not parse.
 void setPlannerOption(PlannerOptions& options, const std::string& name, const std::string& value);
 std::vector<std::string> plannerOptionNames();
+// Sets every option of a YAML tree of groups ({turning_radius_margin: 0.15,
+// rrt: {goal_bias: 0.05}, ...}, the nodelet's ~options). Returns what was
+// wrong (unknown names, bad values, lists), one line each; those are ignored.
+std::vector<std::string> setPlannerOptions(PlannerOptions& options, const YAML::Node& tree);
 
 struct PlanRequest {
   Pose2 start, goal;                // map frame, base_link
