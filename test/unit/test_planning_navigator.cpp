@@ -266,7 +266,9 @@ TEST_F(NavigatorTest, StaticPoseNeverGoesStale) {
 }
 
 TEST_F(NavigatorTest, NewMapBlockingThePathStopsAndReplansRoundIt) {
-  auto nav = make();
+  NavigatorConfig cfg;
+  cfg.blocked_check_period = 100;  // only the new map triggers the check
+  auto nav = make(cfg);
   startDriving(goal_);
   for (int k = 0; k < 10; ++k) step();
   ASSERT_GT(last_cmd_.v, 0.0);
