@@ -2,6 +2,7 @@
 
 #include <ompl/base/ProblemDefinition.h>
 #include <ompl/util/Console.h>
+#include <yaml-cpp/yaml.h>
 
 #include <cerrno>
 #include <cmath>
@@ -13,7 +14,7 @@
 
 #include "robobim/common/robot_model.h"
 #include "robobim/planning/guide.h"
-#include "robobim/planning/ompl_planner.h"
+#include "ompl_planner.h"
 
 namespace robobim {
 namespace planning {
@@ -120,6 +121,34 @@ void setPlannerOption(PlannerOptions& options, const std::string& name, const st
   throw std::invalid_argument("unknown planner option '" + name + "'");
 }
 
+namespace {
+
+void setOptionsUnder(PlannerOptions& options, const YAML::Node& node, const std::string& prefix,
+                     std::vector<std::string>* problems) {
+  if (node.IsMap()) {
+    for (const auto& kv : node) {
+      const std::string key = kv.first.as<std::string>();
+      setOptionsUnder(options, kv.second, prefix.empty() ? key : prefix + "." + key, problems);
+    }
+  } else if (node.IsScalar()) {
+    try {
+      setPlannerOption(options, prefix, node.Scalar());
+    } catch (const std::invalid_argument& e) {
+      problems->push_back(e.what());
+    }
+  } else {
+    problems->push_back("planner option '" + prefix + "': unsupported value type");
+  }
+}
+
+}  // namespace
+
+std::vector<std::string> setPlannerOptions(PlannerOptions& options, const YAML::Node& tree) {
+  std::vector<std::string> problems;
+  if (tree.IsDefined() && !tree.IsNull()) setOptionsUnder(options, tree, "", &problems);
+  return problems;
+}
+
 std::vector<std::string> plannerOptionNames() {
   std::vector<std::string> out;
   for (const auto& o : kOptions) out.push_back(o.name);
@@ -180,7 +209,7 @@ PathPlanner::PathPlanner(const Footprint& footprint, const ChassisParams& chassi
 
 PathPlanner::~PathPlanner() = default;
 
-void PathPlanner::setMap(const OccupancyGrid& grid) {
+void PathPlanner::setMap(const OccupancyGrid2D& grid) {
   Impl& m = *impl_;
   const auto old = m.context();
   auto ctx = std::make_shared<MapContext>();

@@ -7,12 +7,16 @@
 #include <string>
 #include <vector>
 
+#include "robobim/common/occupancy_grid.h"
 #include "robobim/planning/collision.h"
 #include "robobim/planning/lattice.h"
-#include "robobim/planning/occupancy_grid.h"
 #include "robobim/planning/rrt_options.h"
 #include "robobim/planning/trajectory.h"
 #include "robobim/planning/types.h"
+
+namespace YAML {
+class Node;
+}  // namespace YAML
 
 namespace robobim {
 class RobotModel;
@@ -49,6 +53,10 @@ struct PlannerOptions {
 // an unknown name or a value that does not parse.
 void setPlannerOption(PlannerOptions& options, const std::string& name, const std::string& value);
 std::vector<std::string> plannerOptionNames();
+// Sets every option of a YAML tree of groups ({turning_radius_margin: 0.15,
+// rrt: {goal_bias: 0.05}, ...}, the nodelet's ~options). Returns what was
+// wrong (unknown names, bad values, lists), one line each; those are ignored.
+std::vector<std::string> setPlannerOptions(PlannerOptions& options, const YAML::Node& tree);
 
 struct PlanRequest {
   Pose2 start, goal;                // map frame, base_link
@@ -85,7 +93,7 @@ class PathPlanner {
   // Builds the distance field and free-space index (and, when the resolution
   // changes, the lattice primitives). Throws std::invalid_argument for a
   // malformed grid; the previous map stays in use then.
-  void setMap(const OccupancyGrid& grid);
+  void setMap(const OccupancyGrid2D& grid);
   bool hasMap() const;
   PlanResult plan(const PlanRequest& request) const;
 
