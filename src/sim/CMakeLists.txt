@@ -6,7 +6,7 @@ find_package(Threads REQUIRED)
 add_library(robobim_sim
   mesh.cpp
   world.cpp
-  occupancy_grid.cpp
+  rasterise.cpp
   robot_geometry.cpp
   ray_caster.cpp
   bullet_ray_caster.cpp

@@ -9,7 +9,7 @@
 #include <stdexcept>
 
 #include "bullet_mesh_world.h"
-#include "robobim/sim/occupancy_grid.h"
+#include "robobim/sim/rasterise.h"
 
 namespace robobim {
 namespace sim {
@@ -191,7 +191,7 @@ struct ChassisCollider::Impl {
   std::vector<std::pair<Eigen::Vector2d, double>> circles;  // per shape: centre in base_link, radius
   // Clearance map: distance [m] from each cell to the nearest cell with
   // geometry in the body's height band, for a cheap "far from everything" test.
-  OccupancyGrid grid;
+  OccupancyGrid2D grid;
   std::vector<float> clearance;
 };
 
@@ -257,7 +257,7 @@ ChassisCollider::ChassisCollider(const TriangleMesh& mesh, const std::vector<Bod
   m.clearance.assign(static_cast<size_t>(w) * hgt, inf);
   for (int iy = 0; iy < hgt; ++iy)
     for (int ix = 0; ix < w; ++ix)
-      if (m.grid.at(ix, iy) == OccupancyGrid::kOccupied) m.clearance[static_cast<size_t>(iy) * w + ix] = 0;
+      if (m.grid.at(ix, iy) == OccupancyGrid2D::kOccupied) m.clearance[static_cast<size_t>(iy) * w + ix] = 0;
   const float r = static_cast<float>(opt.resolution), rd = r * std::sqrt(2.f);
   auto relax = [&](int ix, int iy, int dx, int dy, float c) {
     const int jx = ix + dx, jy = iy + dy;

@@ -1,7 +1,7 @@
 // World files, mesh building, mesh I/O and the occupancy rasteriser.
 #include "robobim/common/robot_model.h"
 #include "robobim/sim/mesh.h"
-#include "robobim/sim/occupancy_grid.h"
+#include "robobim/sim/rasterise.h"
 #include "robobim/sim/robot_geometry.h"
 #include "robobim/sim/world.h"
 
@@ -16,6 +16,7 @@
 #include <string>
 
 using namespace robobim::sim;
+using robobim::OccupancyGrid2D;
 
 namespace {
 
@@ -344,12 +345,12 @@ TEST(SimGrid, SingleRoomInMapFrame) {
   RasterOptions opt;
   opt.resolution = 0.05;
   opt.z_max = 1.3;
-  const OccupancyGrid g = rasteriseWorld(w, w.mapFromWorld(), opt);
+  const OccupancyGrid2D g = rasteriseWorld(w, w.mapFromWorld(), opt);
   // The map frame is the start pose (1, 1, 0): world (x, y) -> map (x-1, y-1).
   auto occ = [&](double wx, double wy) {
     int ix, iy;
     EXPECT_TRUE(g.cellOf(Eigen::Vector2d(wx - 1.0, wy - 1.0), &ix, &iy));
-    return g.at(ix, iy) == OccupancyGrid::kOccupied;
+    return g.at(ix, iy) == OccupancyGrid2D::kOccupied;
   };
   EXPECT_FALSE(occ(3.0, 2.0));   // room centre
   EXPECT_FALSE(occ(1.0, 1.0));   // start
@@ -372,20 +373,20 @@ TEST(SimGrid, RotatedStartRotatesTheGrid) {
       "rot.yaml");
   RasterOptions opt;
   opt.resolution = 0.1;
-  const OccupancyGrid g = rasteriseWorld(w, w.mapFromWorld(), opt);
+  const OccupancyGrid2D g = rasteriseWorld(w, w.mapFromWorld(), opt);
   // The wall at world y = 3 lies 2 m ahead of the robot: map x = 2, running along map y.
   int ix, iy;
   ASSERT_TRUE(g.cellOf(Eigen::Vector2d(2.0, -4.0), &ix, &iy));
-  EXPECT_EQ(g.at(ix, iy), OccupancyGrid::kOccupied);
+  EXPECT_EQ(g.at(ix, iy), OccupancyGrid2D::kOccupied);
   ASSERT_TRUE(g.cellOf(Eigen::Vector2d(1.5, -4.0), &ix, &iy));
-  EXPECT_EQ(g.at(ix, iy), OccupancyGrid::kFree);
+  EXPECT_EQ(g.at(ix, iy), OccupancyGrid2D::kFree);
 }
 
 TEST(SimGrid, MapServerFilesAreReadable) {
   const World w = loadWorld(kRoot + "/config/worlds/single_room.yaml");
   RasterOptions opt;
   opt.resolution = 0.1;
-  const OccupancyGrid g = rasteriseWorld(w, w.mapFromWorld(), opt);
+  const OccupancyGrid2D g = rasteriseWorld(w, w.mapFromWorld(), opt);
   const std::string prefix = tempPath("grid");
   writeMapServer(g, prefix);
   std::ifstream pgm(prefix + ".pgm", std::ios::binary);
@@ -406,7 +407,7 @@ TEST(SimGrid, MapServerFilesAreReadable) {
   for (int iy = 0; iy < g.height; ++iy)
     for (int ix = 0; ix < g.width; ++ix) {
       const unsigned char v = px[static_cast<size_t>(g.height - 1 - iy) * width + ix];
-      EXPECT_EQ(v == 0, g.at(ix, iy) == OccupancyGrid::kOccupied);
+      EXPECT_EQ(v == 0, g.at(ix, iy) == OccupancyGrid2D::kOccupied);
     }
   std::ifstream yaml(prefix + ".yaml");
   std::stringstream ss;

@@ -1,6 +1,6 @@
 // robobim world-grid WORLD --resolution R --out PREFIX: map_server grid of a world.
 #include "robobim/common/robot_model.h"
-#include "robobim/sim/occupancy_grid.h"
+#include "robobim/sim/rasterise.h"
 #include "robobim/sim/robot_geometry.h"
 #include "robobim/sim/world.h"
 
@@ -108,14 +108,14 @@ int main(int argc, char** argv) {
     const robobim::sim::World world = robobim::sim::loadWorld(world_path);
     const Eigen::Isometry3d t =
         frame == "map" ? world.mapFromWorld() : Eigen::Isometry3d::Identity();
-    const robobim::sim::OccupancyGrid grid = robobim::sim::rasteriseWorld(world, t, opt);
+    const robobim::OccupancyGrid2D grid = robobim::sim::rasteriseWorld(world, t, opt);
     std::ostringstream comment;
     comment << "robobim world-grid " << world_path << " (" << frame << " frame, z " << opt.z_min
             << " .. " << opt.z_max << " m)";
-    robobim::sim::writeMapServer(grid, prefix, comment.str());
+    robobim::writeMapServer(grid, prefix, comment.str());
     std::cout << "world-grid: " << grid.width << " x " << grid.height << " cells at "
               << opt.resolution << " m, " << grid.countOccupied() << " occupied, origin ["
-              << grid.origin.x() << ", " << grid.origin.y() << "] (" << frame
+              << grid.origin.x << ", " << grid.origin.y << "] (" << frame
               << " frame), blocking z " << opt.z_min << " .. " << opt.z_max << " m -> " << prefix
               << ".pgm/.yaml\n";
   } catch (const std::exception& e) {

@@ -1,30 +1,11 @@
-#include "robobim/sim/occupancy_grid.h"
+#include "robobim/sim/rasterise.h"
 
 #include <algorithm>
 #include <cmath>
-#include <fstream>
 #include <stdexcept>
 
 namespace robobim {
 namespace sim {
-
-bool OccupancyGrid::cellOf(const Eigen::Vector2d& p, int* ix, int* iy) const {
-  const double fx = (p.x() - origin.x()) / resolution, fy = (p.y() - origin.y()) / resolution;
-  if (!(fx >= 0 && fy >= 0)) return false;
-  const int x = static_cast<int>(fx), y = static_cast<int>(fy);
-  if (x >= width || y >= height) return false;
-  *ix = x;
-  *iy = y;
-  return true;
-}
-
-Eigen::Vector2d OccupancyGrid::cellCenter(int ix, int iy) const {
-  return origin + resolution * Eigen::Vector2d(ix + 0.5, iy + 0.5);
-}
-
-size_t OccupancyGrid::countOccupied() const {
-  return static_cast<size_t>(std::count(data.begin(), data.end(), kOccupied));
-}
 
 namespace {
 
@@ -72,12 +53,8 @@ bool overlaps(const std::vector<Eigen::Vector2d>& poly, const std::vector<Eigen:
   return true;
 }
 
-}  // namespace
-
-namespace {
-
-OccupancyGrid emptyGrid(const TriangleMesh& mesh, const Eigen::Isometry3d& frame_T_mesh,
-                        const RasterOptions& o) {
+OccupancyGrid2D emptyGrid(const TriangleMesh& mesh, const Eigen::Isometry3d& frame_T_mesh,
+                          const RasterOptions& o) {
   if (!(o.resolution > 0)) throw std::runtime_error("rasterise: resolution must be > 0");
   if (!(o.z_max > o.z_min)) throw std::runtime_error("rasterise: z_max must be above z_min");
   if (!(o.margin >= 0)) throw std::runtime_error("rasterise: margin must be >= 0");
@@ -86,22 +63,23 @@ OccupancyGrid emptyGrid(const TriangleMesh& mesh, const Eigen::Isometry3d& frame
   Eigen::AlignedBox2d box;
   for (const auto& v : mesh.vertices) box.extend((frame_T_mesh * v.cast<double>()).head<2>());
   if (box.isEmpty()) throw std::runtime_error("rasterise: the mesh is empty");
-  OccupancyGrid g;
+  OccupancyGrid2D g;
   g.resolution = o.resolution;
   // Snap the origin to the resolution so that grids of one world line up.
-  g.origin = ((box.min().array() - o.margin) / o.resolution).floor() * o.resolution;
-  const Eigen::Vector2d extent = box.max() + Eigen::Vector2d::Constant(o.margin) - g.origin;
+  const Eigen::Vector2d origin = ((box.min().array() - o.margin) / o.resolution).floor() * o.resolution;
+  g.origin = Pose2(origin.x(), origin.y(), 0.0);
+  const Eigen::Vector2d extent = box.max() + Eigen::Vector2d::Constant(o.margin) - origin;
   g.width = static_cast<int>(std::ceil(extent.x() / o.resolution));
   g.height = static_cast<int>(std::ceil(extent.y() / o.resolution));
   if (static_cast<double>(g.width) * g.height > 4e8)
     throw std::runtime_error("rasterise: grid of " + std::to_string(g.width) + " x " +
                              std::to_string(g.height) + " cells is too large; raise the resolution");
-  g.data.assign(static_cast<size_t>(g.width) * g.height, OccupancyGrid::kFree);
+  g.data.assign(static_cast<size_t>(g.width) * g.height, OccupancyGrid2D::kFree);
   return g;
 }
 
 // Marks every cell whose square overlaps the convex polygon `poly`.
-void markConvex(OccupancyGrid& g, const std::vector<Eigen::Vector2d>& poly) {
+void markConvex(OccupancyGrid2D& g, const std::vector<Eigen::Vector2d>& poly) {
   if (poly.empty()) return;
   Eigen::AlignedBox2d pb;
   for (const auto& q : poly) pb.extend(q);
@@ -111,21 +89,22 @@ void markConvex(OccupancyGrid& g, const std::vector<Eigen::Vector2d>& poly) {
     const double len = e.norm();
     if (len > 1e-12) axes.emplace_back(-e.y() / len, e.x() / len);
   }
-  const int x0 = std::max(0, static_cast<int>(std::floor((pb.min().x() - g.origin.x()) / g.resolution)));
-  const int y0 = std::max(0, static_cast<int>(std::floor((pb.min().y() - g.origin.y()) / g.resolution)));
-  const int x1 = std::min(g.width - 1, static_cast<int>(std::floor((pb.max().x() - g.origin.x()) / g.resolution)));
-  const int y1 = std::min(g.height - 1, static_cast<int>(std::floor((pb.max().y() - g.origin.y()) / g.resolution)));
+  const Eigen::Vector2d origin(g.origin.x, g.origin.y);  // the raster's grids have yaw 0
+  const int x0 = std::max(0, static_cast<int>(std::floor((pb.min().x() - origin.x()) / g.resolution)));
+  const int y0 = std::max(0, static_cast<int>(std::floor((pb.min().y() - origin.y()) / g.resolution)));
+  const int x1 = std::min(g.width - 1, static_cast<int>(std::floor((pb.max().x() - origin.x()) / g.resolution)));
+  const int y1 = std::min(g.height - 1, static_cast<int>(std::floor((pb.max().y() - origin.y()) / g.resolution)));
   for (int iy = y0; iy <= y1; ++iy)
     for (int ix = x0; ix <= x1; ++ix) {
       int8_t& cell = g.at(ix, iy);
-      if (cell == OccupancyGrid::kOccupied) continue;
-      const Eigen::Vector2d lo = g.origin + g.resolution * Eigen::Vector2d(ix, iy);
+      if (cell == OccupancyGrid2D::kOccupied) continue;
+      const Eigen::Vector2d lo = origin + g.resolution * Eigen::Vector2d(ix, iy);
       const Eigen::Vector2d hi = lo + Eigen::Vector2d::Constant(g.resolution);
-      if (overlaps(poly, axes, lo, hi)) cell = OccupancyGrid::kOccupied;
+      if (overlaps(poly, axes, lo, hi)) cell = OccupancyGrid2D::kOccupied;
     }
 }
 
-void markSurfaces(OccupancyGrid& g, const TriangleMesh& mesh, const Eigen::Isometry3d& frame_T_mesh,
+void markSurfaces(OccupancyGrid2D& g, const TriangleMesh& mesh, const Eigen::Isometry3d& frame_T_mesh,
                   const RasterOptions& o) {
   std::vector<Eigen::Vector2d> poly;
   for (const auto& t : mesh.triangles) {
@@ -151,16 +130,16 @@ std::vector<Eigen::Vector2d> transformed(const Eigen::Isometry3d& t,
 
 }  // namespace
 
-OccupancyGrid rasterise(const TriangleMesh& mesh, const Eigen::Isometry3d& frame_T_mesh,
-                        const RasterOptions& o) {
-  OccupancyGrid g = emptyGrid(mesh, frame_T_mesh, o);
+OccupancyGrid2D rasterise(const TriangleMesh& mesh, const Eigen::Isometry3d& frame_T_mesh,
+                          const RasterOptions& o) {
+  OccupancyGrid2D g = emptyGrid(mesh, frame_T_mesh, o);
   markSurfaces(g, mesh, frame_T_mesh, o);
   return g;
 }
 
-OccupancyGrid rasteriseWorld(const World& w, const Eigen::Isometry3d& frame_T_world,
-                             const RasterOptions& o) {
-  OccupancyGrid g = emptyGrid(w.mesh, frame_T_world, o);
+OccupancyGrid2D rasteriseWorld(const World& w, const Eigen::Isometry3d& frame_T_world,
+                               const RasterOptions& o) {
+  OccupancyGrid2D g = emptyGrid(w.mesh, frame_T_world, o);
   markSurfaces(g, w.mesh, frame_T_world, o);
   // Solid interiors: the footprints of walls (less the openings that clear
   // the whole slab), boxes and cylinders that reach into the slab.
@@ -207,35 +186,6 @@ OccupancyGrid rasteriseWorld(const World& w, const Eigen::Isometry3d& frame_T_wo
     markConvex(g, transformed(frame_T_world, c));
   }
   return g;
-}
-
-void writeMapServer(const OccupancyGrid& g, const std::string& prefix, const std::string& comment) {
-  const std::string pgm = prefix + ".pgm", yaml = prefix + ".yaml";
-  {
-    std::ofstream out(pgm, std::ios::binary);
-    if (!out) throw std::runtime_error("cannot write '" + pgm + "'");
-    out << "P5\n# " << (comment.empty() ? "RoboBIM occupancy grid" : comment) << "\n"
-        << g.width << " " << g.height << "\n255\n";
-    std::vector<unsigned char> row(g.width);
-    for (int iy = g.height - 1; iy >= 0; --iy) {
-      for (int ix = 0; ix < g.width; ++ix) {
-        const int8_t v = g.at(ix, iy);
-        row[ix] = v == OccupancyGrid::kOccupied ? 0 : (v == OccupancyGrid::kFree ? 254 : 205);
-      }
-      out.write(reinterpret_cast<const char*>(row.data()), g.width);
-    }
-    if (!out) throw std::runtime_error("error writing '" + pgm + "'");
-  }
-  std::ofstream out(yaml);
-  if (!out) throw std::runtime_error("cannot write '" + yaml + "'");
-  const auto slash = pgm.find_last_of('/');
-  out.precision(10);
-  if (!comment.empty()) out << "# " << comment << "\n";
-  out << "image: " << (slash == std::string::npos ? pgm : pgm.substr(slash + 1)) << "\n"
-      << "resolution: " << g.resolution << "\n"
-      << "origin: [" << g.origin.x() << ", " << g.origin.y() << ", 0.0]\n"
-      << "negate: 0\noccupied_thresh: 0.65\nfree_thresh: 0.196\n";
-  if (!out) throw std::runtime_error("error writing '" + yaml + "'");
 }
 
 }  // namespace sim
