@@ -74,13 +74,11 @@ SimDriveResult runSimulatedCalibrationDrive(const SimDriveConfig& cfg, const Fro
   out.nominal = CalibrationParameters::fromRobotModel(sim.nominalModel());
   out.geometry = SensorGeometry::fromRobotModel(sim.nominalModel());
   {
-    const sim::TrueMounts& tm = sim.trueMounts();
+    const CalibrationFile& tm = sim.trueMounts();
     CalibrationParameters t = out.nominal;
-    auto it = tm.mounts.find("nav_laser");
-    if (it != tm.mounts.end()) t.nav_laser = it->second;
-    it = tm.mounts.find("gimbal_base");
-    if (it != tm.mounts.end()) t.gimbal_base = it->second;
-    t.gimbal_zero_offset = tm.gimbal_zero_offset;
+    t.nav_laser = tm.mountOr("nav_laser", t.nav_laser);
+    t.gimbal_base = tm.mountOr("gimbal_base", t.gimbal_base);
+    t.gimbal_zero_offset = tm.gimbal_zero_offset.value_or(0.0);
     const double w = tm.timeOffset("wheel_odom");  // the calibration's time reference
     t.time_offset_nav_scan = tm.timeOffset("nav_scan") - w;
     t.time_offset_lidar = tm.timeOffset("velodyne_points") - w;

@@ -14,7 +14,6 @@ add_library(robobim_sim
   gimbal_axis.cpp
   firmware_gimbal_axis.cpp
   chassis.cpp
-  true_mounts.cpp
   simulator.cpp
   route_follower.cpp
 )

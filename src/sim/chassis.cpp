@@ -107,6 +107,14 @@ void ChassisModel::stopAt(const Pose2D& pose, double dt) {
 
 // ----------------------------------------------------------- WheelEncoders --
 
+WheelErrors wheelErrorsFrom(const CalibrationFile& file) {
+  WheelErrors e;
+  e.left_radius_scale = file.left_radius_scale;
+  e.right_radius_scale = file.right_radius_scale;
+  e.track_scale = file.track_scale;
+  return e;
+}
+
 WheelEncoders::WheelEncoders(const ChassisParams& nominal, const WheelErrors& errors, uint64_t seed)
     : nominal_(nominal), e_(errors), rng_(seed) {
   if (!(e_.left_radius_scale > 0) || !(e_.right_radius_scale > 0) || !(e_.track_scale > 0))

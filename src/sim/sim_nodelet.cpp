@@ -468,7 +468,7 @@ class SimulatorNodelet : public nodelet::Nodelet {
     m.header.frame_id = sim_->nominalModel().rootLink();
     m.world = sim_->world().source;
     m.start = toPose(sim_->world().start.isometry());
-    const sim::TrueMounts& tm = sim_->trueMounts();
+    const CalibrationFile& tm = sim_->trueMounts();
     m.true_mounts_file = tm.source;
     std::vector<std::string> links{nav_frame_, sim_->nominalModel().gimbal().parent_link, imu_frame_,
                                    sim_->nominalModel().gimbal().child_link};
@@ -480,8 +480,8 @@ class SimulatorNodelet : public nodelet::Nodelet {
       m.true_poses.push_back(toPose(sim_->trueModel().jointOrigin(l)));
       m.nominal_poses.push_back(toPose(sim_->nominalModel().jointOrigin(l)));
     }
-    m.gimbal_zero_offset = tm.gimbal_zero_offset;
-    for (const auto& s : sim::TrueMounts::streams()) {
+    m.gimbal_zero_offset = tm.gimbal_zero_offset.value_or(0.0);
+    for (const auto& s : CalibrationFile::streams()) {
       m.time_offset_streams.push_back(s);
       m.time_offsets.push_back(tm.timeOffset(s));
     }

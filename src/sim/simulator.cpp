@@ -1,5 +1,6 @@
 #include "robobim/sim/simulator.h"
 
+#include "robobim/common/geometry.h"
 #include "robobim/sim/firmware_gimbal_axis.h"
 
 #include <algorithm>
@@ -98,7 +99,7 @@ struct Simulator::Impl {
   World world;
   std::string urdf_xml;
   RobotModel nominal, truth;
-  TrueMounts mounts;
+  CalibrationFile mounts;  // the true mounts (calibration.yaml format)
   Vlp32Config vlp;
   NavLidarConfig nav;
   ImuConfig imu;
@@ -286,8 +287,7 @@ struct Simulator::Impl {
     if (!imu_started || !cfg.noise) imu_yaw = rpy.z();
     else imu_yaw = std::remainder(imu_yaw + (r_wi * w_i).z() * idt, 2 * M_PI);
     imu_started = true;
-    out_s.orientation = Eigen::Quaterniond(poseFromXyzRpy(Eigen::Vector3d::Zero(),
-                                                          Eigen::Vector3d(rpy.x(), rpy.y(), imu_yaw)).linear());
+    out_s.orientation = Eigen::Quaterniond(rotationFromRpy(Eigen::Vector3d(rpy.x(), rpy.y(), imu_yaw)));
     out_s.angular_velocity = w_i;
     out_s.linear_acceleration = f_i;
     if (out.imu) out.imu(out_s);
@@ -467,8 +467,8 @@ Simulator::Simulator(const SimConfig& config) : impl_(new Impl) {
   m.nominal = RobotModel::fromStrings(m.urdf_xml, readFile(m.cfg.robot_yaml, "robot config"),
                                       m.cfg.urdf + " + " + m.cfg.robot_yaml);
   m.truth = m.nominal;
-  if (!m.cfg.true_mounts.empty()) m.mounts = TrueMounts::load(m.cfg.true_mounts, m.nominal);
-  m.mounts.applyTo(m.truth);
+  if (!m.cfg.true_mounts.empty()) m.mounts = CalibrationFile::load(m.cfg.true_mounts, &m.nominal);
+  m.mounts.applyTo(&m.truth);
   for (const auto* link : {&m.cfg.velodyne_link, &m.cfg.nav_link, &m.cfg.imu_link})
     if (!m.truth.hasLink(*link)) throw std::runtime_error("simulator: the URDF has no link '" + *link + "'");
   m.vlp = Vlp32Config::load(m.cfg.vlp32c_yaml, m.cfg.vlp_timing, m.cfg.vlp_rpm);
@@ -503,7 +503,7 @@ Simulator::Simulator(const SimConfig& config) : impl_(new Impl) {
                              "(move the start away from walls and obstacles)");
   if (m.cfg.gimbal_model == "firmware") {
     FirmwareGimbalParams fp = firmwareGimbalParamsFromRobot(m.truth, m.urdf_xml, m.cfg.velodyne_link);
-    fp.encoder_zero_offset = m.mounts.gimbal_zero_offset;
+    fp.encoder_zero_offset = m.mounts.gimbal_zero_offset.value_or(0.0);
     fp.lidar_rpm = m.cfg.velodyne ? m.vlp.rpm : 0.0;
     if (!m.cfg.gimbal_yaml.empty())
       applyGimbalDriverConfig(fp, readFile(m.cfg.gimbal_yaml, "gimbal driver config"), m.cfg.gimbal_yaml);
@@ -511,14 +511,14 @@ Simulator::Simulator(const SimConfig& config) : impl_(new Impl) {
     m.gimbal.reset(new FirmwareGimbalAxis(fp, 0.0));
   } else if (m.cfg.gimbal_model == "simple") {
     GimbalAxisParams gp = gimbalAxisParamsFromRobot(m.truth, m.urdf_xml);
-    gp.zero_offset = m.mounts.gimbal_zero_offset;
+    gp.zero_offset = m.mounts.gimbal_zero_offset.value_or(0.0);
     m.applyGimbalOverrides(gp);
     m.gimbal.reset(new GimbalAxisModel(gp, 0.0));
   } else {
     throw std::runtime_error("simulator: gimbal_model '" + m.cfg.gimbal_model +
                              "' is not one of firmware, simple");
   }
-  WheelErrors we = m.mounts.wheelErrors();
+  WheelErrors we = wheelErrorsFrom(m.mounts);
   we.slip_sigma = m.cfg.noise ? m.cfg.slip_sigma : 0.0;
   we.slip_correlation_time = m.cfg.slip_correlation_time;
   m.encoders.reset(new WheelEncoders(m.nominal.chassis(), we, splitmix64(m.cfg.seed ^ kStreamWheel)));
@@ -651,7 +651,7 @@ const SimConfig& Simulator::config() const { return impl_->cfg; }
 const World& Simulator::world() const { return impl_->world; }
 const RobotModel& Simulator::nominalModel() const { return impl_->nominal; }
 const RobotModel& Simulator::trueModel() const { return impl_->truth; }
-const TrueMounts& Simulator::trueMounts() const { return impl_->mounts; }
+const CalibrationFile& Simulator::trueMounts() const { return impl_->mounts; }
 const Vlp32Config& Simulator::vlp32c() const { return impl_->vlp; }
 const NavLidarConfig& Simulator::navLidar() const { return impl_->nav; }
 const ImuConfig& Simulator::imuConfig() const { return impl_->imu; }

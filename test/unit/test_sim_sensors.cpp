@@ -521,7 +521,7 @@ TEST(SimTrueMounts, BadFilesNameTheLine) {
   const RobotModel model = RobotModel::loadDefault(root());
   auto err = [&](const std::string& text) {
     try {
-      TrueMounts::parse(text, "tm.yaml", model);
+      CalibrationFile::parse(text, "tm.yaml", &model);
     } catch (const std::runtime_error& e) {
       return std::string(e.what());
     }

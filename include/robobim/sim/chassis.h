@@ -4,6 +4,7 @@
 // ROS-free.
 #pragma once
 
+#include "robobim/common/calibration_file.h"
 #include "robobim/common/robot_model.h"
 #include "robobim/sim/mesh.h"
 #include "robobim/sim/robot_geometry.h"
@@ -79,6 +80,9 @@ struct WheelErrors {
   double slip_sigma = 0.0;             // relative slip, std dev (Gauss-Markov)
   double slip_correlation_time = 0.5;  // [s]
 };
+
+// The wheel scales of a calibration file (the simulator's true mounts); no slip.
+WheelErrors wheelErrorsFrom(const CalibrationFile& file);
 
 // Rear-wheel encoders: ticks from the true wheel motion (true radii and
 // track, slip), as the RMP's encoders would count them.

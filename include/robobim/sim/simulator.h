@@ -14,12 +14,12 @@
 // thread count.
 #pragma once
 
+#include "robobim/common/calibration_file.h"
 #include "robobim/common/robot_model.h"
 #include "robobim/sim/chassis.h"
 #include "robobim/sim/gimbal_axis.h"
 #include "robobim/sim/ray_caster.h"
 #include "robobim/sim/sensor_config.h"
-#include "robobim/sim/true_mounts.h"
 #include "robobim/sim/world.h"
 
 #include <Eigen/Geometry>
@@ -40,7 +40,7 @@ struct SimConfig {
   std::string vlp32c_yaml;      // config/sensors/vlp32c.yaml
   std::string nav_lidar_yaml;   // config/sensors/rplidar_s2.yaml
   std::string imu_yaml;         // config/sensors/imu.yaml
-  std::string true_mounts;      // "" = nominal mounts
+  std::string true_mounts;      // calibration.yaml format (CalibrationFile); "" = nominal mounts
   // Fills the file names above and gimbal_yaml with the package's defaults
   // (world: single_room) where they are empty.
   void setDefaults(const std::string& package_dir);
@@ -182,7 +182,9 @@ class Simulator {
   const World& world() const;
   const RobotModel& nominalModel() const;
   const RobotModel& trueModel() const;   // true mounts applied
-  const TrueMounts& trueMounts() const;
+  // The true mounts, encoder zero offset, time offsets and wheel scales
+  // (config.true_mounts; empty when none).
+  const CalibrationFile& trueMounts() const;
   const Vlp32Config& vlp32c() const;
   const NavLidarConfig& navLidar() const;
   const ImuConfig& imuConfig() const;
