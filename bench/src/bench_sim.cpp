@@ -21,7 +21,6 @@
 #include <fstream>
 #include <iostream>
 #include <memory>
-#include <sstream>
 #include <string>
 #include <thread>
 #include <vector>
@@ -140,9 +139,6 @@ double gimbalAxisCost(const std::string& gimbal_model, int* inner_hz, double* rm
   SimConfig c;
   c.setDefaults(ROBOBIM_SOURCE_DIR);
   const RobotModel model = RobotModel::loadDefault(ROBOBIM_SOURCE_DIR);
-  std::ifstream in(c.urdf);
-  std::stringstream urdf;
-  urdf << in.rdbuf();
   GimbalCommandData sweep;
   sweep.mode = GimbalCommandData::SWEEP;
   sweep.sweep_min = -1.0472;
@@ -154,12 +150,12 @@ double gimbalAxisCost(const std::string& gimbal_model, int* inner_hz, double* rm
   for (int r = 0; r < 3; ++r) {
     std::unique_ptr<GimbalAxis> axis;
     if (gimbal_model == "firmware") {
-      FirmwareGimbalParams p = firmwareGimbalParamsFromRobot(model, urdf.str());
+      FirmwareGimbalParams p = firmwareGimbalParamsFromRobot(model);
       p.command_timeout = 0;
       p.pre_aligned = true;
       axis.reset(new FirmwareGimbalAxis(p));
     } else {
-      GimbalAxisParams p = gimbalAxisParamsFromRobot(model, urdf.str());
+      GimbalAxisParams p = gimbalAxisParamsFromRobot(model);
       p.command_timeout = 0;
       axis.reset(new GimbalAxisModel(p));
     }

@@ -17,13 +17,12 @@ add_library(robobim_sim
   simulator.cpp
   route_follower.cpp
 )
-target_include_directories(robobim_sim SYSTEM PRIVATE
-  ${YAML_CPP_INCLUDE_DIR} ${BULLET_INCLUDE_DIRS} ${urdfdom_INCLUDE_DIRS})
+target_include_directories(robobim_sim SYSTEM PRIVATE ${YAML_CPP_INCLUDE_DIR} ${BULLET_INCLUDE_DIRS})
 # The gimbal axis runs the firmware's controller and plant (module gimbal:
 # robobim_gimbal_control, robobim_gimbal_plant) and takes commands through
 # the shared protocol code (robobim_gimbal: the driver's message builders).
 target_link_libraries(robobim_sim robobim_common robobim_gimbal robobim_gimbal_control robobim_gimbal_plant
-                      ${YAML_CPP_LIBRARIES} ${BULLET_LIBRARIES} ${urdfdom_LIBRARIES} Threads::Threads)
+                      ${YAML_CPP_LIBRARIES} ${BULLET_LIBRARIES} Threads::Threads)
 install(TARGETS robobim_sim
   ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION})

@@ -20,9 +20,8 @@ namespace sim {
 
 // ----------------------------------------------------------- parameters --
 
-FirmwareGimbalParams firmwareGimbalParamsFromRobot(const RobotModel& model, const std::string& urdf_xml,
-                                                   const std::string& lidar_link) {
-  const GimbalAxisParams m = gimbalAxisParamsFromRobot(model, urdf_xml);
+FirmwareGimbalParams firmwareGimbalParamsFromRobot(const RobotModel& model, const std::string& lidar_link) {
+  const GimbalAxisParams m = gimbalAxisParamsFromRobot(model);
   FirmwareGimbalParams p;
   p.inertia = m.inertia;
   p.viscous_damping = m.viscous_damping;

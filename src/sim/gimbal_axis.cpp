@@ -1,8 +1,5 @@
 #include "robobim/sim/gimbal_axis.h"
 
-#include <urdf_model/model.h>
-#include <urdf_parser/urdf_parser.h>
-
 #include <algorithm>
 #include <cmath>
 #include <sstream>
@@ -44,48 +41,28 @@ std::string validateGimbalCommand(const GimbalCommandData& c) {
   return "";
 }
 
-namespace {
-Eigen::Isometry3d toEigen(const urdf::Pose& p) {
-  Eigen::Isometry3d t = Eigen::Isometry3d::Identity();
-  t.translation() = Eigen::Vector3d(p.position.x, p.position.y, p.position.z);
-  t.linear() = Eigen::Quaterniond(p.rotation.w, p.rotation.x, p.rotation.y, p.rotation.z)
-                   .normalized()
-                   .toRotationMatrix();
-  return t;
-}
-}  // namespace
-
-GimbalAxisParams gimbalAxisParamsFromRobot(const RobotModel& model, const std::string& urdf_xml) {
+GimbalAxisParams gimbalAxisParamsFromRobot(const RobotModel& model) {
   GimbalAxisParams p;
   const GimbalParams& g = model.gimbal();
-  urdf::ModelInterfaceSharedPtr urdf = urdf::parseURDF(urdf_xml);
-  if (!urdf) throw std::runtime_error("gimbal: URDF does not parse");
-  const urdf::JointConstSharedPtr joint = urdf->getJoint(g.joint);
-  if (!joint) throw std::runtime_error("gimbal: URDF has no joint '" + g.joint + "'");
-  if (joint->dynamics) {
-    p.viscous_damping = joint->dynamics->damping;
-    p.coulomb_friction = joint->dynamics->friction;
-  }
-  if (joint->limits && joint->limits->effort > 0) p.torque_limit = joint->limits->effort;
+  // URDF <dynamics> (RobotModel gives 0 when the joint has none) and <limit effort>.
+  p.viscous_damping = g.damping;
+  p.coulomb_friction = g.friction;
+  if (g.effort_limit > 0) p.torque_limit = g.effort_limit;
   p.axis = g.axis;
   // Mass properties of everything downstream of the joint, in the child frame
   // at angle 0 (which is the joint frame).
   const Eigen::Isometry3d base_T_child = model.linkPose(g.child_link, 0.0);
   double mass = 0, inertia = 0;
   Eigen::Vector3d moment = Eigen::Vector3d::Zero();
-  std::vector<urdf::LinkSharedPtr> links;
-  urdf->getLinks(links);
-  for (const auto& link : links) {
-    if (!model.isOnGimbal(link->name) || !link->inertial) continue;
-    const Eigen::Isometry3d child_T_link = base_T_child.inverse() * model.linkPose(link->name, 0.0);
-    const Eigen::Isometry3d child_T_com = child_T_link * toEigen(link->inertial->origin);
-    const double m = link->inertial->mass;
-    Eigen::Matrix3d i_com;
-    const auto& in = *link->inertial;
-    i_com << in.ixx, in.ixy, in.ixz, in.ixy, in.iyy, in.iyz, in.ixz, in.iyz, in.izz;
+  for (const std::string& link : model.links()) {
+    const LinkInertial* in = model.inertial(link);
+    if (!model.isOnGimbal(link) || !in) continue;
+    const Eigen::Isometry3d child_T_link = base_T_child.inverse() * model.linkPose(link, 0.0);
+    const Eigen::Isometry3d child_T_com = child_T_link * in->origin;
+    const double m = in->mass;
     const Eigen::Matrix3d r = child_T_com.linear();
     const Eigen::Vector3d c = child_T_com.translation();
-    inertia += p.axis.dot(r * i_com * r.transpose() * p.axis) +
+    inertia += p.axis.dot(r * in->inertia * r.transpose() * p.axis) +
                m * (c.squaredNorm() - std::pow(p.axis.dot(c), 2));  // parallel axis
     mass += m;
     moment += m * c;

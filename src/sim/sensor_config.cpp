@@ -1,26 +1,18 @@
 #include "robobim/sim/sensor_config.h"
 
+#include "robobim/common/file_io.h"
+
 #include <yaml-cpp/yaml.h>
 
 #include <algorithm>
 #include <cmath>
-#include <fstream>
 #include <numeric>
-#include <sstream>
 #include <stdexcept>
 
 namespace robobim {
 namespace sim {
 
 namespace {
-
-std::string readFile(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw std::runtime_error("cannot open sensor config '" + path + "'");
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
 
 YAML::Node loadYaml(const std::string& text, const std::string& source) {
   try {
@@ -70,7 +62,7 @@ std::vector<double> degList(const std::string& source, const YAML::Node& map, co
 }  // namespace
 
 Vlp32Config Vlp32Config::load(const std::string& path, const std::string& timing, double rpm) {
-  return parse(readFile(path), path, timing, rpm);
+  return parse(readFile(path, "sensor config"), path, timing, rpm);
 }
 
 Vlp32Config Vlp32Config::parse(const std::string& text, const std::string& source,
@@ -124,7 +116,7 @@ Vlp32Config Vlp32Config::parse(const std::string& text, const std::string& sourc
   return c;
 }
 
-NavLidarConfig NavLidarConfig::load(const std::string& path) { return parse(readFile(path), path); }
+NavLidarConfig NavLidarConfig::load(const std::string& path) { return parse(readFile(path, "sensor config"), path); }
 
 NavLidarConfig NavLidarConfig::parse(const std::string& text, const std::string& source) {
   const YAML::Node y = loadYaml(text, source);
@@ -141,7 +133,7 @@ NavLidarConfig NavLidarConfig::parse(const std::string& text, const std::string&
   return c;
 }
 
-ImuConfig ImuConfig::load(const std::string& path) { return parse(readFile(path), path); }
+ImuConfig ImuConfig::load(const std::string& path) { return parse(readFile(path, "sensor config"), path); }
 
 ImuConfig ImuConfig::parse(const std::string& text, const std::string& source) {
   const YAML::Node y = loadYaml(text, source);

@@ -1,13 +1,12 @@
 #include "robobim/sim/simulator.h"
 
+#include "robobim/common/file_io.h"
 #include "robobim/common/geometry.h"
 #include "robobim/sim/firmware_gimbal_axis.h"
 
 #include <algorithm>
 #include <cmath>
-#include <fstream>
 #include <random>
-#include <sstream>
 #include <stdexcept>
 
 namespace robobim {
@@ -29,14 +28,6 @@ constexpr double kGravity = 9.80665;
 // A robot that collided must move this far [m] (translation plus rotation x
 // body radius) from where it stopped before a new contact counts again.
 constexpr double kContactRelease = 0.02;
-
-std::string readFile(const std::string& path, const char* what) {
-  std::ifstream in(path);
-  if (!in) throw std::runtime_error(std::string("cannot open ") + what + " '" + path + "'");
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
 
 // Counter-based noise: the same (seed, stream, index) always gives the same
 // value, independent of threads and of which other outputs are enabled.
@@ -97,7 +88,6 @@ Eigen::Isometry3d planar(double x, double y, double yaw) {
 struct Simulator::Impl {
   SimConfig cfg;
   World world;
-  std::string urdf_xml;
   RobotModel nominal, truth;
   CalibrationFile mounts;  // the true mounts (calibration.yaml format)
   Vlp32Config vlp;
@@ -463,8 +453,7 @@ Simulator::Simulator(const SimConfig& config) : impl_(new Impl) {
   m.dt = 1.0 / m.cfg.physics_rate;
   m.t0 = m.cfg.start_time;
   m.world = loadWorld(m.cfg.world);
-  m.urdf_xml = readFile(m.cfg.urdf, "URDF");
-  m.nominal = RobotModel::fromStrings(m.urdf_xml, readFile(m.cfg.robot_yaml, "robot config"),
+  m.nominal = RobotModel::fromStrings(readFile(m.cfg.urdf, "URDF"), readFile(m.cfg.robot_yaml, "robot config"),
                                       m.cfg.urdf + " + " + m.cfg.robot_yaml);
   m.truth = m.nominal;
   if (!m.cfg.true_mounts.empty()) m.mounts = CalibrationFile::load(m.cfg.true_mounts, &m.nominal);
@@ -502,7 +491,7 @@ Simulator::Simulator(const SimConfig& config) : impl_(new Impl) {
                              ": start: the robot's body at the start pose intersects the world "
                              "(move the start away from walls and obstacles)");
   if (m.cfg.gimbal_model == "firmware") {
-    FirmwareGimbalParams fp = firmwareGimbalParamsFromRobot(m.truth, m.urdf_xml, m.cfg.velodyne_link);
+    FirmwareGimbalParams fp = firmwareGimbalParamsFromRobot(m.truth, m.cfg.velodyne_link);
     fp.encoder_zero_offset = m.mounts.gimbal_zero_offset.value_or(0.0);
     fp.lidar_rpm = m.cfg.velodyne ? m.vlp.rpm : 0.0;
     if (!m.cfg.gimbal_yaml.empty())
@@ -510,7 +499,7 @@ Simulator::Simulator(const SimConfig& config) : impl_(new Impl) {
     for (const auto& kv : m.cfg.gimbal_overrides) setFirmwareGimbalParam(fp, kv.first, kv.second);
     m.gimbal.reset(new FirmwareGimbalAxis(fp, 0.0));
   } else if (m.cfg.gimbal_model == "simple") {
-    GimbalAxisParams gp = gimbalAxisParamsFromRobot(m.truth, m.urdf_xml);
+    GimbalAxisParams gp = gimbalAxisParamsFromRobot(m.truth);
     gp.zero_offset = m.mounts.gimbal_zero_offset.value_or(0.0);
     m.applyGimbalOverrides(gp);
     m.gimbal.reset(new GimbalAxisModel(gp, 0.0));

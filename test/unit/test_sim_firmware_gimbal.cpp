@@ -19,9 +19,7 @@
 
 #include <cmath>
 #include <cstdio>
-#include <fstream>
 #include <functional>
-#include <sstream>
 
 using namespace robobim;
 using namespace robobim::sim;
@@ -32,15 +30,8 @@ constexpr double kDeg = M_PI / 180.0;
 // GC_EV_* of firmware/stm32_gimbal/control/gimbal_control.h
 constexpr uint32_t kEvTimeoutHold = 0x01, kEvTimeoutTrip = 0x02, kEvAligned = 0x08;
 
-std::string urdfText() {
-  std::ifstream in(test::root() + "/urdf/robobim.urdf");
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
-
 FirmwareGimbalParams robotParams() {
-  return firmwareGimbalParamsFromRobot(RobotModel::loadDefault(test::root()), urdfText());
+  return firmwareGimbalParamsFromRobot(RobotModel::loadDefault(test::root()));
 }
 
 // Aligned before t0 and kept alive by the link: the conditions of the

@@ -6,8 +6,6 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
-#include <fstream>
-#include <sstream>
 
 using namespace robobim;
 using namespace robobim::sim;
@@ -16,11 +14,7 @@ namespace {
 const std::string kRoot = ROBOBIM_SOURCE_DIR;
 
 GimbalAxisParams robotParams() {
-  const RobotModel model = RobotModel::loadDefault(kRoot);
-  std::ifstream in(kRoot + "/urdf/robobim.urdf");
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return gimbalAxisParamsFromRobot(model, ss.str());
+  return gimbalAxisParamsFromRobot(RobotModel::loadDefault(kRoot));
 }
 
 GimbalCommandData sweep(double lo, double hi, double rate) {

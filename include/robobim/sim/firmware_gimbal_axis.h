@@ -79,10 +79,10 @@ struct FirmwareGimbalParams {
   bool pre_aligned = true;
 };
 
-// Mechanics from the robot model and URDF (as gimbalAxisParamsFromRobot),
+// Mechanics from the robot model (as gimbalAxisParamsFromRobot),
 // limits from robot.yaml, the rotor's spin axis from `lidar_link` (when it
 // is on the gimbal), everything else the firmware's defaults.
-FirmwareGimbalParams firmwareGimbalParamsFromRobot(const RobotModel& model, const std::string& urdf_xml,
+FirmwareGimbalParams firmwareGimbalParamsFromRobot(const RobotModel& model,
                                                    const std::string& lidar_link = "velodyne");
 // Reads the driver settings the MCU receives from config/gimbal.yaml
 // (max_acceleration, zero_offset, pos_kp ... vel_kd; link settings are

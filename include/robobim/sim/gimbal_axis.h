@@ -109,10 +109,9 @@ struct GimbalAxisParams {
 
 // Plant parameters and limits from the robot model (URDF inertials of the
 // links on the gimbal joint, joint dynamics and limits, config/robot.yaml
-// gimbal limits). The URDF text is needed for the inertials and dynamics,
-// which RobotModel does not carry. Gravity is resolved in the joint frame for
-// a robot standing level with the given gimbal_base mount.
-GimbalAxisParams gimbalAxisParamsFromRobot(const RobotModel& model, const std::string& urdf_xml);
+// gimbal limits), all from RobotModel. Gravity is resolved in the joint
+// frame for a robot standing level with the given gimbal_base mount.
+GimbalAxisParams gimbalAxisParamsFromRobot(const RobotModel& model);
 
 class GimbalAxisModel : public GimbalAxis {
  public:
