@@ -15,6 +15,7 @@
 #pragma once
 
 #include "robobim/common/calibration_file.h"
+#include "robobim/common/laser_scan.h"
 #include "robobim/common/robot_model.h"
 #include "robobim/sim/chassis.h"
 #include "robobim/sim/gimbal_axis.h"
@@ -117,13 +118,12 @@ struct GimbalSample {
   GimbalAxisState state;
 };
 
-struct NavScan {
-  double stamp = 0, true_time = 0;     // of the first sample
-  double angle_min = 0, angle_increment = 0, time_increment = 0, scan_time = 0;
-  double range_min = 0, range_max = 0;
-  std::vector<float> ranges;           // +inf = no return (REP 117)
-  std::vector<float> intensities;
-  uint64_t index = 0;
+// A navigation LiDAR revolution: the cores' scan type (stamp = sensor stamp
+// of ranges[0], true time + nav_scan time offset; ranges +inf = no return,
+// REP 117; one intensity per range) with the simulator's extras.
+struct NavScan : LaserScan2D {
+  double true_time = 0;  // true time of the first sample
+  uint64_t index = 0;    // revolution number
 };
 
 struct VelodynePoint {
