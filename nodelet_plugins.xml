@@ -59,18 +59,18 @@
     </class>
   </library>
   <library path="lib/librobobim_sim_nodelets">
-    <class name="robobim/Simulator" type="robobim::SimulatorNodelet" base_class_type="nodelet::Nodelet">
+    <class name="robobim/Simulator" type="robobim::sim::SimulatorNodelet" base_class_type="nodelet::Nodelet">
       <description>Bullet-based simulator of the whole robot: publishes /clock, the VLP-32C
         gimbal LiDAR, RPLiDAR S2, IMU, wheel odometry, gimbal joint states and status, TF and
         ground truth; takes /cmd_vel and /gimbal/command (docs/sim.md).</description>
     </class>
-    <class name="robobim/RouteDriver" type="robobim::RouteDriverNodelet" base_class_type="nodelet::Nodelet">
+    <class name="robobim/RouteDriver" type="robobim::sim::RouteDriverNodelet" base_class_type="nodelet::Nodelet">
       <description>Drives a simulator world's scripted route with pure pursuit on /cmd_vel.</description>
     </class>
-    <class name="robobim/GimbalCommander" type="robobim::GimbalCommanderNodelet" base_class_type="nodelet::Nodelet">
+    <class name="robobim/GimbalCommander" type="robobim::sim::GimbalCommanderNodelet" base_class_type="nodelet::Nodelet">
       <description>Repeats one robobim/GimbalCommand (e.g. a sweep) at a fixed rate.</description>
     </class>
-    <class name="robobim/BagRecorder" type="robobim::BagRecorderNodelet" base_class_type="nodelet::Nodelet">
+    <class name="robobim/BagRecorder" type="robobim::sim::BagRecorderNodelet" base_class_type="nodelet::Nodelet">
       <description>Records topics to a rosbag from inside a nodelet manager, with deep queues
         (no bursts lost at kHz rates faster than real time, unlike rosbag record's 100).</description>
     </class>

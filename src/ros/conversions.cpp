@@ -180,5 +180,16 @@ ros::Time fromSec(double s) {
   return ros::Time(s);
 }
 
+geometry_msgs::TransformStamped toTransformStamped(const nav_msgs::Odometry& odom) {
+  geometry_msgs::TransformStamped t;
+  t.header = odom.header;
+  t.child_frame_id = odom.child_frame_id;
+  t.transform.translation.x = odom.pose.pose.position.x;
+  t.transform.translation.y = odom.pose.pose.position.y;
+  t.transform.translation.z = odom.pose.pose.position.z;
+  t.transform.rotation = odom.pose.pose.orientation;
+  return t;
+}
+
 }  // namespace ros_adapter
 }  // namespace robobim

@@ -41,5 +41,25 @@ Diagnostics makeDiagnostics(ros::NodeHandle& nh, ros::NodeHandle& pnh, const std
   return d;
 }
 
+std::string numberMap(const ros::NodeHandle& nh, const std::string& key,
+                      std::vector<std::pair<std::string, double>>* out) {
+  XmlRpc::XmlRpcValue map;
+  if (!nh.getParam(key, map)) return "";
+  const std::string name = nh.resolveName(key);
+  if (map.getType() != XmlRpc::XmlRpcValue::TypeStruct) return name + " must be a map of names to numbers";
+  for (auto it = map.begin(); it != map.end(); ++it) {
+    XmlRpc::XmlRpcValue& v = it->second;
+    switch (v.getType()) {
+      case XmlRpc::XmlRpcValue::TypeDouble: out->emplace_back(it->first, static_cast<double>(v)); break;
+      case XmlRpc::XmlRpcValue::TypeInt: out->emplace_back(it->first, static_cast<int>(v)); break;
+      case XmlRpc::XmlRpcValue::TypeBoolean:
+        out->emplace_back(it->first, static_cast<bool>(v) ? 1.0 : 0.0);
+        break;
+      default: return name + "/" + it->first + " must be a number";
+    }
+  }
+  return "";
+}
+
 }  // namespace ros_adapter
 }  // namespace robobim

@@ -15,6 +15,7 @@ add_library(robobim_sim
   firmware_gimbal_axis.cpp
   chassis.cpp
   simulator.cpp
+  sim_node.cpp
   route_follower.cpp
 )
 target_include_directories(robobim_sim SYSTEM PRIVATE ${YAML_CPP_INCLUDE_DIR} ${BULLET_INCLUDE_DIRS})
@@ -28,9 +29,10 @@ install(TARGETS robobim_sim
   LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION})
 
 # Nodelets: robobim/Simulator, robobim/RouteDriver, robobim/GimbalCommander,
-# robobim/BagRecorder.
+# robobim/BagRecorder (classes robobim::sim::*Nodelet). Their messages come
+# from robobim_ros_sim (src/ros/sim_conversions.cpp).
 add_library(robobim_sim_nodelets sim_nodelet.cpp route_driver_nodelet.cpp bag_recorder_nodelet.cpp)
-target_link_libraries(robobim_sim_nodelets robobim_sim ${catkin_LIBRARIES} topic_tools)
+target_link_libraries(robobim_sim_nodelets robobim_ros_sim robobim_ros robobim_sim ${catkin_LIBRARIES} topic_tools)
 add_dependencies(robobim_sim_nodelets ${catkin_EXPORTED_TARGETS} ${PROJECT_NAME}_generate_messages_cpp)
 install(TARGETS robobim_sim_nodelets
   ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
@@ -55,6 +57,13 @@ if(CATKIN_ENABLE_TESTING)
                     LIBS robobim_sim)
   robobim_add_gtest(test_sim_sensors ${PROJECT_SOURCE_DIR}/test/unit/test_sim_sensors.cpp
                     LIBS robobim_sim)
+  robobim_add_gtest(test_sim_node ${PROJECT_SOURCE_DIR}/test/unit/test_sim_node.cpp
+                    LIBS robobim_sim)
+  robobim_add_gtest(test_sim_ros ${PROJECT_SOURCE_DIR}/test/unit/test_sim_ros.cpp
+                    LIBS robobim_ros_sim)
+  if(TARGET test_sim_ros)
+    add_dependencies(test_sim_ros ${PROJECT_NAME}_generate_messages_cpp)
+  endif()
   robobim_add_rostest_gtest(test_sim_rates test/integration/sim_topics.test
     ${PROJECT_SOURCE_DIR}/test/integration/test_sim_rates.cpp)
   add_dependencies(test_sim_rates ${PROJECT_NAME}_generate_messages_cpp)

@@ -20,6 +20,7 @@
 #include <thread>
 
 namespace robobim {
+namespace sim {
 
 class BagRecorderNodelet : public nodelet::Nodelet {
  public:
@@ -145,6 +146,7 @@ class BagRecorderNodelet : public nodelet::Nodelet {
   std::map<std::string, uint64_t> counts_;
 };
 
+}  // namespace sim
 }  // namespace robobim
 
-PLUGINLIB_EXPORT_CLASS(robobim::BagRecorderNodelet, nodelet::Nodelet)
+PLUGINLIB_EXPORT_CLASS(robobim::sim::BagRecorderNodelet, nodelet::Nodelet)

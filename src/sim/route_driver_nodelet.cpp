@@ -3,6 +3,8 @@
 // the simulator's ground truth; publishes /sim/route_done (latched) at the end.
 // robobim/GimbalCommander: repeats one GimbalCommand (e.g. a sweep) at a
 // fixed rate, as the mission does, so the gimbal's command timeout stays quiet.
+#include "robobim/ros/conversions.h"
+#include "robobim/ros/parameters.h"
 #include "robobim/sim/route_follower.h"
 #include "robobim/sim/world.h"
 
@@ -20,6 +22,7 @@
 #include <memory>
 
 namespace robobim {
+namespace sim {
 
 class RouteDriverNodelet : public nodelet::Nodelet {
  private:
@@ -33,27 +36,22 @@ class RouteDriverNodelet : public nodelet::Nodelet {
       NODELET_FATAL("RouteDriver: ~pose_source must be 'odom' or 'ground_truth' (got '%s')", source.c_str());
       return;
     }
-    sim::RouteFollowerParams p;
-    pnh.param("speed", p.speed, p.speed);
-    pnh.param("min_speed", p.min_speed, p.min_speed);
-    pnh.param("lookahead", p.lookahead, p.lookahead);
-    pnh.param("goal_tolerance", p.goal_tolerance, p.goal_tolerance);
-    pnh.param("wheelbase", p.wheelbase, p.wheelbase);
-    pnh.param("max_steering", p.max_steering, p.max_steering);
+    RouteFollowerParams p;
+    ros_adapter::loadConfig(pnh, &p);
     pnh.param("rate", rate_, 20.0);
     // true: hold still until the bag recorder reports it is recording.
     bool wait_for_recorder = false;
     pnh.param("wait_for_recorder", wait_for_recorder, false);
     waiting_ = wait_for_recorder;
     try {
-      const sim::World world = sim::loadWorld(world_file);
+      const World world = loadWorld(world_file);
       if (world.route.empty()) throw std::runtime_error(world_file + ": the world has no route:");
       // Odometry runs in odom = map = the start pose; ground truth in world.
       std::vector<Eigen::Vector2d> route;
       const Eigen::Isometry3d map_T_world = world.mapFromWorld();
       for (const auto& w : world.route)
         route.push_back(source == "odom" ? (map_T_world * Eigen::Vector3d(w.x(), w.y(), 0)).head<2>() : w);
-      follower_.reset(new sim::RouteFollower(route, p));
+      follower_.reset(new RouteFollower(route, p));
       NODELET_INFO("RouteDriver: %zu waypoints of %s at %.2f m/s using %s", world.route.size(),
                    world_file.c_str(), p.speed, source.c_str());
     } catch (const std::exception& e) {
@@ -82,12 +80,12 @@ class RouteDriverNodelet : public nodelet::Nodelet {
     const ros::Time t = msg->header.stamp;
     if (!last_.isZero() && (t - last_).toSec() < 1.0 / rate_ - 1e-6) return;
     last_ = t;
-    sim::Pose2D pose;
-    pose.x = msg->pose.pose.position.x;
-    pose.y = msg->pose.pose.position.y;
-    const auto& q = msg->pose.pose.orientation;
-    pose.yaw = std::atan2(2 * (q.w * q.z + q.x * q.y), 1 - 2 * (q.y * q.y + q.z * q.z));
-    const sim::RouteCommand c = follower_->update(pose);
+    const Pose2 p = ros_adapter::toPose2(msg->pose.pose);
+    Pose2D pose;
+    pose.x = p.x;
+    pose.y = p.y;
+    pose.yaw = p.yaw;
+    const RouteCommand c = follower_->update(pose);
     geometry_msgs::Twist cmd;
     if (c.done) {
       done_ = true;
@@ -103,7 +101,7 @@ class RouteDriverNodelet : public nodelet::Nodelet {
     cmd_pub_.publish(cmd);
   }
 
-  std::unique_ptr<sim::RouteFollower> follower_;
+  std::unique_ptr<RouteFollower> follower_;
   ros::Publisher cmd_pub_, done_pub_;
   ros::Subscriber pose_sub_, ready_sub_;
   std::atomic<bool> waiting_{false};
@@ -162,7 +160,8 @@ class GimbalCommanderNodelet : public nodelet::Nodelet {
   std::atomic<bool> armed_seen_{false};
 };
 
+}  // namespace sim
 }  // namespace robobim
 
-PLUGINLIB_EXPORT_CLASS(robobim::RouteDriverNodelet, nodelet::Nodelet)
-PLUGINLIB_EXPORT_CLASS(robobim::GimbalCommanderNodelet, nodelet::Nodelet)
+PLUGINLIB_EXPORT_CLASS(robobim::sim::RouteDriverNodelet, nodelet::Nodelet)
+PLUGINLIB_EXPORT_CLASS(robobim::sim::GimbalCommanderNodelet, nodelet::Nodelet)

@@ -55,5 +55,8 @@ nav_msgs::OccupancyGrid toMsg(const OccupancyGrid2D& grid, const std::string& fr
 inline double toSec(const ros::Time& t) { return t.toSec(); }
 ros::Time fromSec(double seconds);
 
+// The transform of an odometry message (header -> child_frame_id), for TF.
+geometry_msgs::TransformStamped toTransformStamped(const nav_msgs::Odometry& odom);
+
 }  // namespace ros_adapter
 }  // namespace robobim

@@ -14,6 +14,8 @@
 
 #include <memory>
 #include <string>
+#include <utility>
+#include <vector>
 
 namespace robobim {
 namespace ros_adapter {
@@ -58,6 +60,11 @@ struct Diagnostics {
 };
 Diagnostics makeDiagnostics(ros::NodeHandle& nh, ros::NodeHandle& pnh, const std::string& name,
                             const std::string& hardware_id, double period = 1.0);
+
+// A parameter map {name: number, ...} (booleans as 1/0), appended to `out` as
+// (name, value) pairs: "" (also when `key` is not set) or what is wrong.
+std::string numberMap(const ros::NodeHandle& nh, const std::string& key,
+                      std::vector<std::pair<std::string, double>>* out);
 
 }  // namespace ros_adapter
 }  // namespace robobim

@@ -21,6 +21,18 @@ struct RouteFollowerParams {
   double max_steering = 0.5236;  // [rad] commands never ask for more
 };
 
+// The parameters of robobim/RouteDriver that configure the follower.
+template <class Visit>
+void forEachParameter(RouteFollowerParams& p, Visit&& v) {
+  v("speed", p.speed);
+  v("min_speed", p.min_speed);
+  v("lookahead", p.lookahead);
+  v("goal_tolerance", p.goal_tolerance);
+  v("deceleration", p.deceleration);
+  v("wheelbase", p.wheelbase);
+  v("max_steering", p.max_steering);
+}
+
 struct RouteCommand {
   double v = 0, omega = 0;
   bool done = false;

@@ -90,6 +90,43 @@ struct SimConfig {
   GimbalCommandData gimbal_initial;
 };
 
+// The parameters of SimConfig by name (common/parameters.h), as robobim/Simulator
+// reads them from its private namespace and config/sim.yaml sets them. Not
+// parameters: the link names, gimbal_overrides (~gimbal/<model>/<name>) and
+// the initial command (SimNodeConfig, sim_node.h).
+template <class Visit>
+void forEachParameter(SimConfig& c, Visit&& v) {
+  v("world", c.world);
+  v("urdf", c.urdf);
+  v("robot_config", c.robot_yaml);
+  v("vlp32c_config", c.vlp32c_yaml);
+  v("nav_lidar_config", c.nav_lidar_yaml);
+  v("imu_config", c.imu_yaml);
+  v("true_mounts", c.true_mounts);
+  v("gimbal_config", c.gimbal_yaml);
+  int seed = static_cast<int>(c.seed);  // ROS parameters are 32-bit integers
+  v("seed", seed);
+  c.seed = static_cast<uint64_t>(seed);
+  v("noise", c.noise);
+  v("start_time", c.start_time);
+  v("physics_rate", c.physics_rate);
+  v("threads", c.threads);
+  v("wheel_odom_rate", c.wheel_odom_rate);
+  v("ground_truth_rate", c.ground_truth_rate);
+  v("joint_state_rate", c.joint_state_rate);
+  v("gimbal_status_rate", c.gimbal_status_rate);
+  v("velodyne/enabled", c.velodyne);
+  v("velodyne/rpm", c.vlp_rpm);
+  v("velodyne/timing", c.vlp_timing);
+  v("velodyne/packets", c.vlp_packets);
+  v("nav_lidar/enabled", c.nav_lidar);
+  v("imu/enabled", c.imu);
+  v("truth_points", c.truth_points);
+  v("wheel/slip_sigma", c.slip_sigma);
+  v("wheel/slip_correlation_time", c.slip_correlation_time);
+  v("gimbal_model", c.gimbal_model);
+}
+
 struct ImuSample {
   double stamp = 0;       // sensor stamp (true time + imu time offset)
   double true_time = 0;
