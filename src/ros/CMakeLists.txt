@@ -29,3 +29,12 @@ if(CATKIN_ENABLE_TESTING)
   # The calibration bug of issue 12: every nodelet on the calibrated mounts.
   robobim_add_rostest(test/integration/calibrated_robot.test TIMEOUT 180)
 endif()
+
+# The simulator's messages (sim_conversions.h): its own library, so that only
+# the simulator's nodelets link robobim_sim (target defined in src/sim).
+add_library(robobim_ros_sim sim_conversions.cpp)
+target_link_libraries(robobim_ros_sim robobim_ros robobim_sim ${catkin_LIBRARIES})
+add_dependencies(robobim_ros_sim ${catkin_EXPORTED_TARGETS} ${PROJECT_NAME}_generate_messages_cpp)
+install(TARGETS robobim_ros_sim
+  ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
+  LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION})

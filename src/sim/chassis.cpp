@@ -9,7 +9,7 @@
 #include <stdexcept>
 
 #include "bullet_mesh_world.h"
-#include "robobim/sim/occupancy_grid.h"
+#include "robobim/sim/rasterise.h"
 
 namespace robobim {
 namespace sim {
@@ -107,6 +107,14 @@ void ChassisModel::stopAt(const Pose2D& pose, double dt) {
 
 // ----------------------------------------------------------- WheelEncoders --
 
+WheelErrors wheelErrorsFrom(const CalibrationFile& file) {
+  WheelErrors e;
+  e.left_radius_scale = file.left_radius_scale;
+  e.right_radius_scale = file.right_radius_scale;
+  e.track_scale = file.track_scale;
+  return e;
+}
+
 WheelEncoders::WheelEncoders(const ChassisParams& nominal, const WheelErrors& errors, uint64_t seed)
     : nominal_(nominal), e_(errors), rng_(seed) {
   if (!(e_.left_radius_scale > 0) || !(e_.right_radius_scale > 0) || !(e_.track_scale > 0))
@@ -191,7 +199,7 @@ struct ChassisCollider::Impl {
   std::vector<std::pair<Eigen::Vector2d, double>> circles;  // per shape: centre in base_link, radius
   // Clearance map: distance [m] from each cell to the nearest cell with
   // geometry in the body's height band, for a cheap "far from everything" test.
-  OccupancyGrid grid;
+  OccupancyGrid2D grid;
   std::vector<float> clearance;
 };
 
@@ -257,7 +265,7 @@ ChassisCollider::ChassisCollider(const TriangleMesh& mesh, const std::vector<Bod
   m.clearance.assign(static_cast<size_t>(w) * hgt, inf);
   for (int iy = 0; iy < hgt; ++iy)
     for (int ix = 0; ix < w; ++ix)
-      if (m.grid.at(ix, iy) == OccupancyGrid::kOccupied) m.clearance[static_cast<size_t>(iy) * w + ix] = 0;
+      if (m.grid.at(ix, iy) == OccupancyGrid2D::kOccupied) m.clearance[static_cast<size_t>(iy) * w + ix] = 0;
   const float r = static_cast<float>(opt.resolution), rd = r * std::sqrt(2.f);
   auto relax = [&](int ix, int iy, int dx, int dy, float c) {
     const int jx = ix + dx, jy = iy + dy;

@@ -1,12 +1,12 @@
 #include "robobim/sim/simulator.h"
 
+#include "robobim/common/file_io.h"
+#include "robobim/common/geometry.h"
 #include "robobim/sim/firmware_gimbal_axis.h"
 
 #include <algorithm>
 #include <cmath>
-#include <fstream>
 #include <random>
-#include <sstream>
 #include <stdexcept>
 
 namespace robobim {
@@ -28,14 +28,6 @@ constexpr double kGravity = 9.80665;
 // A robot that collided must move this far [m] (translation plus rotation x
 // body radius) from where it stopped before a new contact counts again.
 constexpr double kContactRelease = 0.02;
-
-std::string readFile(const std::string& path, const char* what) {
-  std::ifstream in(path);
-  if (!in) throw std::runtime_error(std::string("cannot open ") + what + " '" + path + "'");
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
 
 // Counter-based noise: the same (seed, stream, index) always gives the same
 // value, independent of threads and of which other outputs are enabled.
@@ -96,9 +88,8 @@ Eigen::Isometry3d planar(double x, double y, double yaw) {
 struct Simulator::Impl {
   SimConfig cfg;
   World world;
-  std::string urdf_xml;
   RobotModel nominal, truth;
-  TrueMounts mounts;
+  CalibrationFile mounts;  // the true mounts (calibration.yaml format)
   Vlp32Config vlp;
   NavLidarConfig nav;
   ImuConfig imu;
@@ -286,8 +277,7 @@ struct Simulator::Impl {
     if (!imu_started || !cfg.noise) imu_yaw = rpy.z();
     else imu_yaw = std::remainder(imu_yaw + (r_wi * w_i).z() * idt, 2 * M_PI);
     imu_started = true;
-    out_s.orientation = Eigen::Quaterniond(poseFromXyzRpy(Eigen::Vector3d::Zero(),
-                                                          Eigen::Vector3d(rpy.x(), rpy.y(), imu_yaw)).linear());
+    out_s.orientation = Eigen::Quaterniond(rotationFromRpy(Eigen::Vector3d(rpy.x(), rpy.y(), imu_yaw)));
     out_s.angular_velocity = w_i;
     out_s.linear_acceleration = f_i;
     if (out.imu) out.imu(out_s);
@@ -463,12 +453,11 @@ Simulator::Simulator(const SimConfig& config) : impl_(new Impl) {
   m.dt = 1.0 / m.cfg.physics_rate;
   m.t0 = m.cfg.start_time;
   m.world = loadWorld(m.cfg.world);
-  m.urdf_xml = readFile(m.cfg.urdf, "URDF");
-  m.nominal = RobotModel::fromStrings(m.urdf_xml, readFile(m.cfg.robot_yaml, "robot config"),
+  m.nominal = RobotModel::fromStrings(readFile(m.cfg.urdf, "URDF"), readFile(m.cfg.robot_yaml, "robot config"),
                                       m.cfg.urdf + " + " + m.cfg.robot_yaml);
   m.truth = m.nominal;
-  if (!m.cfg.true_mounts.empty()) m.mounts = TrueMounts::load(m.cfg.true_mounts, m.nominal);
-  m.mounts.applyTo(m.truth);
+  if (!m.cfg.true_mounts.empty()) m.mounts = CalibrationFile::load(m.cfg.true_mounts, &m.nominal);
+  m.mounts.applyTo(&m.truth);
   for (const auto* link : {&m.cfg.velodyne_link, &m.cfg.nav_link, &m.cfg.imu_link})
     if (!m.truth.hasLink(*link)) throw std::runtime_error("simulator: the URDF has no link '" + *link + "'");
   m.vlp = Vlp32Config::load(m.cfg.vlp32c_yaml, m.cfg.vlp_timing, m.cfg.vlp_rpm);
@@ -502,23 +491,23 @@ Simulator::Simulator(const SimConfig& config) : impl_(new Impl) {
                              ": start: the robot's body at the start pose intersects the world "
                              "(move the start away from walls and obstacles)");
   if (m.cfg.gimbal_model == "firmware") {
-    FirmwareGimbalParams fp = firmwareGimbalParamsFromRobot(m.truth, m.urdf_xml, m.cfg.velodyne_link);
-    fp.encoder_zero_offset = m.mounts.gimbal_zero_offset;
+    FirmwareGimbalParams fp = firmwareGimbalParamsFromRobot(m.truth, m.cfg.velodyne_link);
+    fp.encoder_zero_offset = m.mounts.gimbal_zero_offset.value_or(0.0);
     fp.lidar_rpm = m.cfg.velodyne ? m.vlp.rpm : 0.0;
     if (!m.cfg.gimbal_yaml.empty())
       applyGimbalDriverConfig(fp, readFile(m.cfg.gimbal_yaml, "gimbal driver config"), m.cfg.gimbal_yaml);
     for (const auto& kv : m.cfg.gimbal_overrides) setFirmwareGimbalParam(fp, kv.first, kv.second);
     m.gimbal.reset(new FirmwareGimbalAxis(fp, 0.0));
   } else if (m.cfg.gimbal_model == "simple") {
-    GimbalAxisParams gp = gimbalAxisParamsFromRobot(m.truth, m.urdf_xml);
-    gp.zero_offset = m.mounts.gimbal_zero_offset;
+    GimbalAxisParams gp = gimbalAxisParamsFromRobot(m.truth);
+    gp.zero_offset = m.mounts.gimbal_zero_offset.value_or(0.0);
     m.applyGimbalOverrides(gp);
     m.gimbal.reset(new GimbalAxisModel(gp, 0.0));
   } else {
     throw std::runtime_error("simulator: gimbal_model '" + m.cfg.gimbal_model +
                              "' is not one of firmware, simple");
   }
-  WheelErrors we = m.mounts.wheelErrors();
+  WheelErrors we = wheelErrorsFrom(m.mounts);
   we.slip_sigma = m.cfg.noise ? m.cfg.slip_sigma : 0.0;
   we.slip_correlation_time = m.cfg.slip_correlation_time;
   m.encoders.reset(new WheelEncoders(m.nominal.chassis(), we, splitmix64(m.cfg.seed ^ kStreamWheel)));
@@ -651,7 +640,7 @@ const SimConfig& Simulator::config() const { return impl_->cfg; }
 const World& Simulator::world() const { return impl_->world; }
 const RobotModel& Simulator::nominalModel() const { return impl_->nominal; }
 const RobotModel& Simulator::trueModel() const { return impl_->truth; }
-const TrueMounts& Simulator::trueMounts() const { return impl_->mounts; }
+const CalibrationFile& Simulator::trueMounts() const { return impl_->mounts; }
 const Vlp32Config& Simulator::vlp32c() const { return impl_->vlp; }
 const NavLidarConfig& Simulator::navLidar() const { return impl_->nav; }
 const ImuConfig& Simulator::imuConfig() const { return impl_->imu; }

@@ -14,12 +14,13 @@
 // thread count.
 #pragma once
 
+#include "robobim/common/calibration_file.h"
+#include "robobim/common/laser_scan.h"
 #include "robobim/common/robot_model.h"
 #include "robobim/sim/chassis.h"
 #include "robobim/sim/gimbal_axis.h"
 #include "robobim/sim/ray_caster.h"
 #include "robobim/sim/sensor_config.h"
-#include "robobim/sim/true_mounts.h"
 #include "robobim/sim/world.h"
 
 #include <Eigen/Geometry>
@@ -40,7 +41,7 @@ struct SimConfig {
   std::string vlp32c_yaml;      // config/sensors/vlp32c.yaml
   std::string nav_lidar_yaml;   // config/sensors/rplidar_s2.yaml
   std::string imu_yaml;         // config/sensors/imu.yaml
-  std::string true_mounts;      // "" = nominal mounts
+  std::string true_mounts;      // calibration.yaml format (CalibrationFile); "" = nominal mounts
   // Fills the file names above and gimbal_yaml with the package's defaults
   // (world: single_room) where they are empty.
   void setDefaults(const std::string& package_dir);
@@ -89,6 +90,43 @@ struct SimConfig {
   GimbalCommandData gimbal_initial;
 };
 
+// The parameters of SimConfig by name (common/parameters.h), as robobim/Simulator
+// reads them from its private namespace and config/sim.yaml sets them. Not
+// parameters: the link names, gimbal_overrides (~gimbal/<model>/<name>) and
+// the initial command (SimNodeConfig, sim_node.h).
+template <class Visit>
+void forEachParameter(SimConfig& c, Visit&& v) {
+  v("world", c.world);
+  v("urdf", c.urdf);
+  v("robot_config", c.robot_yaml);
+  v("vlp32c_config", c.vlp32c_yaml);
+  v("nav_lidar_config", c.nav_lidar_yaml);
+  v("imu_config", c.imu_yaml);
+  v("true_mounts", c.true_mounts);
+  v("gimbal_config", c.gimbal_yaml);
+  int seed = static_cast<int>(c.seed);  // ROS parameters are 32-bit integers
+  v("seed", seed);
+  c.seed = static_cast<uint64_t>(seed);
+  v("noise", c.noise);
+  v("start_time", c.start_time);
+  v("physics_rate", c.physics_rate);
+  v("threads", c.threads);
+  v("wheel_odom_rate", c.wheel_odom_rate);
+  v("ground_truth_rate", c.ground_truth_rate);
+  v("joint_state_rate", c.joint_state_rate);
+  v("gimbal_status_rate", c.gimbal_status_rate);
+  v("velodyne/enabled", c.velodyne);
+  v("velodyne/rpm", c.vlp_rpm);
+  v("velodyne/timing", c.vlp_timing);
+  v("velodyne/packets", c.vlp_packets);
+  v("nav_lidar/enabled", c.nav_lidar);
+  v("imu/enabled", c.imu);
+  v("truth_points", c.truth_points);
+  v("wheel/slip_sigma", c.slip_sigma);
+  v("wheel/slip_correlation_time", c.slip_correlation_time);
+  v("gimbal_model", c.gimbal_model);
+}
+
 struct ImuSample {
   double stamp = 0;       // sensor stamp (true time + imu time offset)
   double true_time = 0;
@@ -117,13 +155,12 @@ struct GimbalSample {
   GimbalAxisState state;
 };
 
-struct NavScan {
-  double stamp = 0, true_time = 0;     // of the first sample
-  double angle_min = 0, angle_increment = 0, time_increment = 0, scan_time = 0;
-  double range_min = 0, range_max = 0;
-  std::vector<float> ranges;           // +inf = no return (REP 117)
-  std::vector<float> intensities;
-  uint64_t index = 0;
+// A navigation LiDAR revolution: the cores' scan type (stamp = sensor stamp
+// of ranges[0], true time + nav_scan time offset; ranges +inf = no return,
+// REP 117; one intensity per range) with the simulator's extras.
+struct NavScan : LaserScan2D {
+  double true_time = 0;  // true time of the first sample
+  uint64_t index = 0;    // revolution number
 };
 
 struct VelodynePoint {
@@ -182,7 +219,9 @@ class Simulator {
   const World& world() const;
   const RobotModel& nominalModel() const;
   const RobotModel& trueModel() const;   // true mounts applied
-  const TrueMounts& trueMounts() const;
+  // The true mounts, encoder zero offset, time offsets and wheel scales
+  // (config.true_mounts; empty when none).
+  const CalibrationFile& trueMounts() const;
   const Vlp32Config& vlp32c() const;
   const NavLidarConfig& navLidar() const;
   const ImuConfig& imuConfig() const;
