@@ -100,4 +100,17 @@
         (launch/calibration_drive.launch, docs/calibration.md).</description>
     </class>
   </library>
+  <library path="lib/librobobim_chassis_nodelets">
+    <class name="robobim/ChassisDriver" type="robobim::chassis::ChassisDriverNodelet"
+           base_class_type="nodelet::Nodelet">
+      <description>Segway RMP CAN driver (slcan or SocketCAN, protocol profile in YAML): cmd_vel in with
+        the 200 ms watchdog and the robot's limits, wheel_odom and chassis/status out, latched
+        e-stop, explicit enable (docs/chassis.md).</description>
+    </class>
+    <class name="robobim/ChassisSim" type="robobim::chassis::ChassisSimNodelet"
+           base_class_type="nodelet::Nodelet">
+      <description>Simulated chassis speaking a protocol profile over slcan on a pty (the simulator's
+        chassis model, or a bridge to robobim/Simulator for sim.launch chassis:=can).</description>
+    </class>
+  </library>
 </class_libraries>

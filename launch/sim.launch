@@ -23,6 +23,11 @@
                        in the simulator's manager: nothing lost at kHz rates); with route,
                        the route starts once the recorder reports sim/recorder_ready
     rviz               open rviz (needs a display)
+    chassis            sim: the simulator takes /cmd_vel and publishes /wheel_odom itself;
+                       can: the whole chain through the real chassis driver (docs/chassis.md):
+                       /cmd_vel -> robobim/ChassisDriver -> slcan on a pty -> robobim/ChassisSim
+                       (legacy RMP protocol) -> the simulator's chassis, and its wheels back
+                       as status frames -> the driver's /wheel_odom and TF odom -> base_link
 -->
 <launch>
   <arg name="world" default="$(find robobim)/config/worlds/single_room.yaml"/>
@@ -48,6 +53,7 @@
   <arg name="bag" default="$(optenv ROS_HOME /tmp)/robobim_sim.bag"/>
   <arg name="rviz" default="false"/>
   <arg name="manager" default="sim_manager"/>
+  <arg name="chassis" default="sim"/>
 
   <param name="use_sim_time" value="true"/>
 
@@ -71,7 +77,20 @@
     <param name="velodyne/rpm" value="$(arg rpm)"/>
     <param name="velodyne/timing" value="$(arg timing)"/>
     <param name="velodyne/packets" value="$(arg packets)"/>
+    <remap if="$(eval arg('chassis') == 'can')" from="cmd_vel" to="sim/chassis/cmd_vel"/>
+    <remap if="$(eval arg('chassis') == 'can')" from="wheel_odom" to="sim/chassis/wheel_odom"/>
+    <param if="$(eval arg('chassis') == 'can')" name="publish_odom_tf" value="false"/>
   </node>
+
+  <include if="$(eval arg('chassis') == 'can')" file="$(find robobim)/launch/chassis.launch">
+    <arg name="sim" value="true"/>
+    <arg name="sim_mode" value="bridge"/>
+    <arg name="port" value="$(optenv ROS_HOME /tmp)/robobim_sim_chassis.tty"/>
+    <arg name="auto_enable" value="true"/>
+    <arg name="description" value="false"/>
+    <arg name="manager" value="$(arg manager)"/>
+    <arg name="start_manager" value="false"/>
+  </include>
 
   <node if="$(eval arg('gimbal') != 'none')" pkg="nodelet" type="nodelet" name="gimbal_commander"
         args="load robobim/GimbalCommander $(arg manager)">

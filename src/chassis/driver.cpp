@@ -253,7 +253,7 @@ void ChassisDriver::openTransport(double now) {
   last_status_ = -1;
   next_keepalive_ = now;
   if (cfg_.reset_integrators && codec_.hasAction("reset_integrators")) pending_integrators_ = true;
-  pending_warnings_.push_back("opened " + transport_->name());
+  pending_infos_.push_back("opened " + transport_->name());
 }
 
 void ChassisDriver::sendFrame(const CanFrame& f, double now) {
@@ -433,7 +433,7 @@ void ChassisDriver::run() {
       }
     }
     std::vector<std::function<void()>> deferred;
-    std::vector<std::string> warnings;
+    std::vector<std::string> warnings, infos;
     {
       std::lock_guard<std::mutex> lock(mutex_);
       now = steadyNow();
@@ -525,9 +525,12 @@ void ChassisDriver::run() {
         if (on_mode) deferred.push_back([this, from, to, why] { on_mode(from, to, why); });
       }
       warnings.swap(pending_warnings_);
+      infos.swap(pending_infos_);
     }
     if (on_warning)
       for (const auto& w : warnings) on_warning(w);
+    if (on_info)
+      for (const auto& w : infos) on_info(w);
     for (auto& d : deferred) d();
   }
 }

@@ -180,5 +180,26 @@ ros::Time fromSec(double s) {
   return ros::Time(s);
 }
 
+// Planar odometry with the (x, y, yaw) covariance put into the 6x6 layout.
+nav_msgs::Odometry planarOdometryMsg(const Pose2& pose, const Eigen::Matrix3d& cov, double v, double omega,
+                                     double v_sigma, double omega_sigma, const ros::Time& stamp,
+                                     const std::string& frame, const std::string& child, double fixed) {
+  nav_msgs::Odometry o;
+  o.header.stamp = stamp;
+  o.header.frame_id = frame;
+  o.child_frame_id = child;
+  o.pose.pose = toPoseMsg(pose);
+  const int idx[3] = {0, 1, 5};  // x, y, yaw in (x y z rx ry rz)
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 3; ++c) o.pose.covariance[idx[r] * 6 + idx[c]] = cov(r, c);
+  o.pose.covariance[14] = o.pose.covariance[21] = o.pose.covariance[28] = fixed;
+  o.twist.twist.linear.x = v;
+  o.twist.twist.angular.z = omega;
+  o.twist.covariance[0] = v_sigma * v_sigma;
+  o.twist.covariance[35] = omega_sigma * omega_sigma;
+  o.twist.covariance[7] = o.twist.covariance[14] = o.twist.covariance[21] = o.twist.covariance[28] = fixed;
+  return o;
+}
+
 }  // namespace ros_adapter
 }  // namespace robobim

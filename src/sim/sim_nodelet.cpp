@@ -181,6 +181,8 @@ class SimulatorNodelet : public nodelet::Nodelet {
     pnh.param<std::string>("odom_frame", odom_frame_, "odom");
     pnh.param<std::string>("base_frame", base_frame_, "base_link");
     pnh.param("publish_tf", publish_tf_, true);
+    // false when another node publishes odom -> base_link (sim.launch chassis:=can: the chassis driver)
+    pnh.param("publish_odom_tf", publish_odom_tf_, publish_tf_);
     pnh.param("publish_map_to_odom", publish_map_to_odom_, true);
     pnh.param("duration", duration_, 0.0);
 
@@ -347,7 +349,7 @@ class SimulatorNodelet : public nodelet::Nodelet {
       m->twist.covariance[35] = 1e-3;
       odom_pub_.publish(m);
       last_odom_ = s;
-      if (publish_tf_) {
+      if (publish_tf_ && publish_odom_tf_) {
         geometry_msgs::TransformStamped t;
         t.header = m->header;
         t.child_frame_id = base_frame_;
@@ -623,7 +625,7 @@ class SimulatorNodelet : public nodelet::Nodelet {
   uint64_t clock_every_ = 2;
   std::string world_frame_, map_frame_, odom_frame_, base_frame_, velodyne_frame_, nav_frame_, imu_frame_,
       gimbal_joint_;
-  bool publish_tf_ = true, publish_map_to_odom_ = true;
+  bool publish_tf_ = true, publish_map_to_odom_ = true, publish_odom_tf_ = true;
 
   ros::Publisher clock_pub_, imu_pub_, odom_pub_, scan_pub_, cloud_pub_, joint_pub_, status_pub_, gt_odom_pub_,
       gt_gimbal_pub_, gt_extrinsics_pub_, gt_points_pub_, collisions_pub_, world_marker_pub_;

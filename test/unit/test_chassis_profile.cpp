@@ -327,3 +327,46 @@ TEST(Candump, ParsesLogLines) {
   EXPECT_NE(parseCandumpLine("(1.0) can0 413##100", &r).find("CAN FD"), std::string::npos);
   EXPECT_NE(parseCandumpLine("(1.0) can0 20000040#0000000000000000", &r).find("error frame"), std::string::npos);
 }
+
+// ------------------------------------------------------------- defaults --
+
+#include "robobim/chassis/driver.h"
+#include "robobim/common/file_io.h"
+#include "robobim/common/parameters.h"
+#include "robobim/common/yaml_reader.h"
+
+#include <regex>
+
+// config/chassis.yaml, the DriverConfig defaults, cfg/Chassis.cfg and
+// robot.yaml's limits say the same.
+TEST(ChassisConfig, DefaultsAgree) {
+  const std::string root = ROBOBIM_SOURCE_DIR;
+  const robobim::YamlReader r = robobim::YamlReader::load(root + "/config/chassis.yaml");
+  const auto defaults = robobim::dumpParameters(DriverConfig());
+  for (const auto& kv : defaults) {
+    ASSERT_TRUE(r.root()[kv.first]) << "config/chassis.yaml lacks " << kv.first;
+    const std::string v = r.root()[kv.first].Scalar();
+    if (v == "true" || v == "false")
+      EXPECT_EQ(v, kv.second) << kv.first;
+    else
+      EXPECT_DOUBLE_EQ(std::stod(v), std::stod(kv.second)) << kv.first;
+  }
+  EXPECT_EQ(DriverConfig().check(), "");
+  const CommandLimits robot = CommandLimits::fromParams(test::robotChassis());
+  const std::string cfg = robobim::readFile(root + "/cfg/Chassis.cfg");
+  const std::map<std::string, double> limits = {
+      {"max_speed", robot.max_speed},
+      {"max_reverse_speed", robot.max_reverse_speed},
+      {"max_acceleration", robot.max_acceleration},
+      {"max_deceleration", robot.max_deceleration},
+      {"max_steering_angle", robot.max_steering_angle},
+      {"max_steering_rate", robot.max_steering_rate}};
+  for (const auto& kv : limits) {
+    ASSERT_TRUE(r.root()[kv.first]) << kv.first;
+    EXPECT_DOUBLE_EQ(r.root()[kv.first].as<double>(), kv.second) << kv.first << " (config/chassis.yaml vs robot.yaml)";
+    std::smatch m;
+    ASSERT_TRUE(std::regex_search(cfg, m, std::regex("gen.add\\(\"" + kv.first + "\", double_t, 0, \"[^\"]*\", ([0-9.]+),")))
+        << kv.first << " not in cfg/Chassis.cfg";
+    EXPECT_DOUBLE_EQ(std::stod(m[1]), kv.second) << kv.first << " (cfg/Chassis.cfg vs robot.yaml)";
+  }
+}

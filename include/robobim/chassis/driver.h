@@ -124,6 +124,7 @@ class ChassisDriver {
   std::function<void(const DriverStatus&)> on_cycle;  // each status cycle
   std::function<void(Mode from, Mode to, const std::string& why)> on_mode;
   std::function<void(const std::string&)> on_warning;
+  std::function<void(const std::string&)> on_info;   // port opened, ...
   std::function<void(const CanFrame&, double steady)> on_sent;      // every frame put on the bus
   std::function<void(const CanFrame&, double steady)> on_received;  // every frame read
 
@@ -183,7 +184,7 @@ class ChassisDriver {
   double next_open_ = 0, next_keepalive_ = 0, last_keepalive_ = -1, last_warning_ = -1e9;
   double last_cycle_ = -1, speed_left_ = 0, speed_right_ = 0, integrators_settle_until_ = -1;
   bool has_cycle_end_ = false, in_link_lost_ = false;
-  std::vector<std::string> pending_warnings_;
+  std::vector<std::string> pending_warnings_, pending_infos_;
 
   std::atomic<bool> running_{false};
   std::thread thread_;

@@ -55,5 +55,13 @@ nav_msgs::OccupancyGrid toMsg(const OccupancyGrid2D& grid, const std::string& fr
 inline double toSec(const ros::Time& t) { return t.toSec(); }
 ros::Time fromSec(double seconds);
 
+// Planar odometry (wheel odometry): pose of child in frame with its (x, y,
+// yaw) covariance, twist (v, omega) with its standard deviations; z, roll
+// and pitch held by the floor (variance `fixed_variance`).
+nav_msgs::Odometry planarOdometryMsg(const Pose2& pose, const Eigen::Matrix3d& covariance, double v, double omega,
+                                     double v_sigma, double omega_sigma, const ros::Time& stamp,
+                                     const std::string& frame, const std::string& child,
+                                     double fixed_variance = 1e-6);
+
 }  // namespace ros_adapter
 }  // namespace robobim
