@@ -176,7 +176,7 @@ class SimulatorNodelet : public nodelet::Nodelet {
     o.wheel_odom = [this](const WheelOdomSample& s) {
       auto m = shared(ra::toMsg(s, node_.odom_frame, node_.base_frame));
       odom_pub_.publish(m);
-      if (node_.publish_tf) tf_.sendTransform(ra::toTransformStamped(*m));
+      if (node_.publish_tf && node_.publish_odom_tf) tf_.sendTransform(ra::toTransformStamped(*m));
     };
     o.ground_truth = [this](const GroundTruthSample& s) {
       gt_odom_pub_.publish(shared(ra::toMsg(s, node_.world_frame, node_.base_frame)));

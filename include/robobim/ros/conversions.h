@@ -58,5 +58,13 @@ ros::Time fromSec(double seconds);
 // The transform of an odometry message (header -> child_frame_id), for TF.
 geometry_msgs::TransformStamped toTransformStamped(const nav_msgs::Odometry& odom);
 
+// Planar odometry (wheel odometry): pose of child in frame with its (x, y,
+// yaw) covariance, twist (v, omega) with its standard deviations; z, roll
+// and pitch held by the floor (variance `fixed_variance`).
+nav_msgs::Odometry planarOdometryMsg(const Pose2& pose, const Eigen::Matrix3d& covariance, double v, double omega,
+                                     double v_sigma, double omega_sigma, const ros::Time& stamp,
+                                     const std::string& frame, const std::string& child,
+                                     double fixed_variance = 1e-6);
+
 }  // namespace ros_adapter
 }  // namespace robobim

@@ -18,6 +18,8 @@ struct SimNodeConfig {
   double duration = 0;             // [s] of sim time after which ROS is shut down (0 = run on)
   std::string world_frame = "world", map_frame = "map", odom_frame = "odom", base_frame = "base_link";
   bool publish_tf = true;          // odom -> base_link from the wheel odometry
+  // false when another node publishes odom -> base_link (sim.launch chassis:=can: the chassis driver)
+  bool publish_odom_tf = true;
   bool publish_map_to_odom = true; // static identity map -> odom (map = odom = the start pose)
   // Until a /gimbal/command arrives: disabled | hold | angle | sweep.
   std::string gimbal_initial_mode = "disabled";
@@ -41,6 +43,7 @@ void forEachParameter(SimNodeConfig& c, Visit&& v) {
   v("odom_frame", c.odom_frame);
   v("base_frame", c.base_frame);
   v("publish_tf", c.publish_tf);
+  v("publish_odom_tf", c.publish_odom_tf);
   v("publish_map_to_odom", c.publish_map_to_odom);
   v("gimbal/initial_mode", c.gimbal_initial_mode);
   v("gimbal/initial_angle", c.gimbal_initial_angle);
