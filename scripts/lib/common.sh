@@ -1,11 +1,15 @@
 # Shared by the scripts in scripts/. Source it; it sets:
 #   ROBOBIM_ROOT  repository root (the catkin package)
 #   ROBOBIM_WS    catkin-tools workspace (git-ignored, inside the repository)
+#   ROBOBIM_PY_VENV  the project's Python venv (git-ignored, <repository>/.venv)
 # and puts /usr/bin first on PATH: Debian's ROS python tools (catkin, rostest,
 # roslaunch) need Debian's python3, not a pyenv/conda one earlier on PATH.
 ROBOBIM_ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd -P)"
 ROBOBIM_WS="${ROBOBIM_WS:-$ROBOBIM_ROOT/.ws}"
 ROBOBIM_COLCON_WS="${ROBOBIM_COLCON_WS:-$ROBOBIM_ROOT/.ws_colcon}"
+# The project's Python virtual environment (scripts/lib/requirements.txt,
+# installed by scripts/install_deps): the Python tools run with its python.
+ROBOBIM_PY_VENV="${ROBOBIM_PY_VENV:-$ROBOBIM_ROOT/.venv}"
 export PATH="/usr/bin:/bin:/usr/sbin:/sbin:$PATH"
 export ROS_PYTHON_VERSION=3
 # Only the C++ and Python message generators are used; skipping the others
