@@ -46,7 +46,7 @@ class CloudAccumulatorNodelet : public nodelet::Nodelet {
     pnh.param<std::string>("pcd_path", pcd_path_, "");
     pnh.param("save_on_shutdown", save_on_shutdown_, true);
     pnh.param("every_n", every_n_, 1);
-    pnh.param("tf_timeout", tf_timeout_, 1.0);
+    pnh.param("time_fieldout", time_fieldout_, 1.0);
     double publish_interval = 2.0;
     pnh.param("publish_interval", publish_interval, 2.0);
     if (!(voxel > 0) || max_points <= 0 || every_n_ < 1) {
@@ -102,7 +102,7 @@ class CloudAccumulatorNodelet : public nodelet::Nodelet {
       try {
         tf = tf_buffer_->lookupTransform(map_frame_, c->header.frame_id, c->header.stamp);
       } catch (const tf2::TransformException& e) {
-        if ((ros::Time::now() - c->header.stamp).toSec() < tf_timeout_) return;  // wait for TF
+        if ((ros::Time::now() - c->header.stamp).toSec() < time_fieldout_) return;  // wait for TF
         NODELET_ERROR_THROTTLE(5.0, "CloudAccumulator: %s; cloud stamped %.3f skipped", e.what(),
                                c->header.stamp.toSec());
         ++rejected_;
@@ -113,10 +113,18 @@ class CloudAccumulatorNodelet : public nodelet::Nodelet {
                                     findField(*c, "intensity")->datatype == sensor_msgs::PointField::FLOAT32
                                 ? static_cast<int>(findField(*c, "intensity")->offset)
                                 : -1;
+      // time (float32 s after the stamp) and ring (uint16) when the cloud has them:
+      // each voxel keeps its first point's, for the survey exports (docs/bim.md).
+      const sensor_msgs::PointField* time_field = findField(*c, "time");
+      const sensor_msgs::PointField* ring_field = findField(*c, "ring");
+      const int time_offset = time_field && time_field->datatype == sensor_msgs::PointField::FLOAT32
+                           ? static_cast<int>(time_field->offset) : -1;
+      const int ring_offset = ring_field && ring_field->datatype == sensor_msgs::PointField::UINT16
+                           ? static_cast<int>(ring_field->offset) : -1;
       for (uint32_t row = 0; row < c->height; ++row)
         map_->add(c->data.data() + static_cast<size_t>(row) * c->row_step, c->width, c->point_step,
                   findField(*c, "x")->offset, findField(*c, "y")->offset, findField(*c, "z")->offset,
-                  intensity, tf2::transformToEigen(tf));
+                  intensity, time_offset, ring_offset, c->header.stamp.toSec(), tf2::transformToEigen(tf));
       ++clouds_;
       if (map_->full() && !warned_full_) {
         NODELET_WARN("CloudAccumulator: map holds max_points = %zu voxels; new voxels are refused", map_->size());
@@ -193,7 +201,7 @@ class CloudAccumulatorNodelet : public nodelet::Nodelet {
   std::string map_frame_, ply_path_, pcd_path_;
   bool save_on_shutdown_ = true, warned_full_ = false;
   int every_n_ = 1;
-  double tf_timeout_ = 1.0;
+  double time_fieldout_ = 1.0;
   uint64_t received_ = 0, clouds_ = 0, rejected_ = 0;
   std::unique_ptr<CloudAccumulator> map_;
   std::deque<sensor_msgs::PointCloud2ConstPtr> pending_;

@@ -9,6 +9,9 @@
 
 #include <cmath>
 #include <cstdio>
+#include <cstring>
+#include <fstream>
+#include <iterator>
 #include <limits>
 #include <random>
 
@@ -113,4 +116,64 @@ TEST(CloudAccumulator, WritesPlyAndPcdThatPclReads) {
     EXPECT_NE(std::string(e.what()).find("/nonexistent_dir/cloud.ply"), std::string::npos);
   }
   EXPECT_THROW(CloudAccumulator(0.0, 10), std::runtime_error);
+}
+
+// With time and ring (the deskewed sweeps' fields): each voxel keeps its first
+// point's absolute time (stamp + time field) and ring, and both files carry
+// them after x y z intensity, readable by PCL and by our readers.
+TEST(CloudAccumulator, KeepsTheFirstTimeAndRingOfEachVoxel) {
+  struct RecT {
+    float x, y, z, intensity, time;
+    std::uint16_t ring;
+    std::uint16_t pad;
+  };
+  CloudAccumulator acc(0.1, 1000);
+  std::vector<RecT> r = {{0.01f, 0.01f, 0.01f, 10, 0.02f, 5, 0}, {0.05f, 0.05f, 0.03f, 20, 0.07f, 9, 0},
+                         {0.15f, 0.0f, 0.0f, 5, 0.04f, 17, 0}};
+  const auto* data = reinterpret_cast<const std::uint8_t*>(r.data());
+  EXPECT_EQ(acc.add(data, r.size(), sizeof(RecT), 0, 4, 8, 12, 16, 20, 1000.5, Eigen::Isometry3d::Identity()), 2u);
+  // a later sweep into the same voxels does not change their first time
+  EXPECT_EQ(acc.add(data, 1, sizeof(RecT), 0, 4, 8, 12, 16, 20, 2000.0, Eigen::Isometry3d::Identity()), 0u);
+  ASSERT_TRUE(acc.hasTime());
+  ASSERT_TRUE(acc.hasRing());
+  const auto t = acc.times();
+  const auto ring = acc.rings();
+  ASSERT_EQ(t.size(), 2u);
+  EXPECT_NEAR(t[0], 1000.52, 1e-6);
+  EXPECT_NEAR(t[1], 1000.54, 1e-6);
+  EXPECT_EQ(ring[0], 5);
+  EXPECT_EQ(ring[1], 17);
+  EXPECT_NEAR(acc.points()[0].x, (0.01 + 0.05 + 0.01) / 3, 1e-6);
+
+  const std::string ply = tmpPath("robobim_acc_time.ply"), pcd = tmpPath("robobim_acc_time.pcd");
+  acc.writePly(ply);
+  acc.writePcd(pcd);
+  const auto own_ply = robobim::deskew::readPly(ply);
+  const auto own_pcd = robobim::deskew::readPcd(pcd);
+  ASSERT_EQ(own_ply.size(), 2u);
+  ASSERT_EQ(own_pcd.size(), 2u);
+  EXPECT_FLOAT_EQ(own_ply[1].x, acc.points()[1].x);
+  EXPECT_FLOAT_EQ(own_pcd[1].intensity, 5.0f);
+  pcl::PointCloud<pcl::PointXYZI> a, b;
+  ASSERT_EQ(pcl::io::loadPCDFile(pcd, a), 0);
+  ASSERT_EQ(pcl::io::loadPLYFile(ply, b), 0);
+  ASSERT_EQ(a.size(), 2u);
+  ASSERT_EQ(b.size(), 2u);
+  EXPECT_FLOAT_EQ(a[1].intensity, 5.0f);
+  EXPECT_FLOAT_EQ(b[0].y, acc.points()[0].y);
+  // the PLY's extra properties as written (header names and the record bytes)
+  std::ifstream f(ply, std::ios::binary);
+  std::string text((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
+  const size_t h = text.find("end_header\n");
+  ASSERT_NE(h, std::string::npos);
+  EXPECT_NE(text.find("property double time\nproperty ushort ring\n"), std::string::npos);
+  const char* rec1 = text.data() + h + 11 + 26;
+  double t1;
+  std::uint16_t r1;
+  std::memcpy(&t1, rec1 + 16, 8);
+  std::memcpy(&r1, rec1 + 24, 2);
+  EXPECT_NEAR(t1, 1000.54, 1e-6);
+  EXPECT_EQ(r1, 17);
+  std::remove(ply.c_str());
+  std::remove(pcd.c_str());
 }

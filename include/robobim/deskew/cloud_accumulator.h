@@ -2,7 +2,12 @@
 // memory, and writes it as PLY (binary little-endian, float x y z intensity)
 // and PCD (binary, same fields) — the out/<run>/cloud.{ply,pcd} of a run.
 // One point per voxel: the running mean of the points that fell into it
-// (averages range noise, keeps the density uniform). ROS-free.
+// (averages range noise, keeps the density uniform). When the clouds carry
+// them (add() with a time / ring offset), each voxel also keeps the time
+// (double, seconds: stamp + the point's time field) and ring of the first
+// point that fell into it, written as the extra fields `double time` and
+// `ushort ring` after x y z intensity (the survey exporters' GPS time and
+// laser index, docs/bim.md). ROS-free.
 #pragma once
 
 #include <Eigen/Geometry>
@@ -31,6 +36,12 @@ class CloudAccumulator {
   size_t add(const std::uint8_t* records, size_t count, size_t step, std::uint32_t x_offset,
              std::uint32_t y_offset, std::uint32_t z_offset, int intensity_offset,
              const Eigen::Isometry3d& map_T_cloud);
+  // Same, also recording per voxel the first point's time (stamp + the
+  // float32 time field at time_offset, seconds) and ring (uint16 at
+  // ring_offset); an offset < 0 means the cloud lacks the field.
+  size_t add(const std::uint8_t* records, size_t count, size_t step, std::uint32_t x_offset,
+             std::uint32_t y_offset, std::uint32_t z_offset, int intensity_offset, int time_offset,
+             int ring_offset, double stamp, const Eigen::Isometry3d& map_T_cloud);
 
   size_t size() const { return points_.size(); }
   size_t added() const { return added_; }       // points merged into the map
@@ -38,6 +49,13 @@ class CloudAccumulator {
   bool full() const { return points_.size() >= max_points_; }
   double voxel() const { return voxel_; }
   std::vector<Point> points() const;            // voxel means
+  // Per voxel (same order as points()): time of its first point [s], NaN
+  // when it came without time; its ring (0 without). hasTime()/hasRing():
+  // some cloud added so far carried the field (then the files have it).
+  std::vector<double> times() const;
+  std::vector<std::uint16_t> rings() const;
+  bool hasTime() const { return has_time_; }
+  bool hasRing() const { return has_ring_; }
   void clear();
 
   // Throw std::runtime_error naming the file when it cannot be written.
@@ -48,6 +66,8 @@ class CloudAccumulator {
   struct Cell {
     double x, y, z, intensity;  // sums
     std::uint32_t n;
+    double time;                // first point's, NaN if none
+    std::uint16_t ring;
   };
   static std::uint64_t key(std::int64_t i, std::int64_t j, std::int64_t k);
 
@@ -56,9 +76,11 @@ class CloudAccumulator {
   std::unordered_map<std::uint64_t, std::uint32_t> index_;
   std::vector<Cell> points_;
   size_t added_ = 0, refused_ = 0;
+  bool has_time_ = false, has_ring_ = false;
 };
 
-// Readers for the two formats as written above (tests, tools).
+// Readers for the two formats as written above (tests, tools): x y z
+// intensity of every point, with or without the extra fields.
 std::vector<CloudAccumulator::Point> readPly(const std::string& path);
 std::vector<CloudAccumulator::Point> readPcd(const std::string& path);
 
