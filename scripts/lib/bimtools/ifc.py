@@ -160,7 +160,10 @@ def validate_ifc(path):
     """(ok, list of error messages) of ifcopenshell.validate on the file."""
     ifcopenshell = _ifc()
     logger = ifcopenshell.validate.json_logger()
-    ifcopenshell.validate.validate(path, logger, express_rules=False)
+    try:
+        ifcopenshell.validate.validate(path, logger, express_rules=False)
+    except Exception as e:  # the validator itself trips on some malformed files
+        return False, ["validation failed: %s: %s" % (type(e).__name__, e)]
     errors = [s["message"] for s in logger.statements if s.get("level") in ("error", "critical")]
     return not errors, errors
 
