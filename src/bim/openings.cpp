@@ -9,6 +9,9 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <cstdlib>
+#include <fstream>
+#include <sstream>
 #include <unordered_set>
 
 namespace robobim {
@@ -52,10 +55,33 @@ bool VisibilityMap::free(const Eigen::Vector3d& a, const Eigen::Vector3d& b) con
 
 namespace {
 
-double median(std::vector<double> v) {
-  if (v.empty()) return std::numeric_limits<double>::quiet_NaN();
-  std::nth_element(v.begin(), v.begin() + static_cast<long>(v.size() / 2), v.end());
-  return v[v.size() / 2];
+constexpr double kEdgeSolid = 0.30;   // [m] of wall beside a hole's cells searched for the edge
+constexpr double kEdgeRef = 0.16;     // [m] the outer part of that: the density reference
+constexpr double kEdgeSearch = 0.10;  // [m] into the hole's first cells
+constexpr double kEdgeBin = 0.02;     // [m] = the run cloud's voxel: one lattice column per bin
+
+// Coordinates v measured from a hole's edge estimate, negative on the wall
+// side ([-kEdgeSolid, kEdgeSearch]): the edge as the length of wall the
+// points beyond the reference part stand for, e = -kEdgeSolid + kEdgeRef +
+// sum(min(count, ref)) / ref * bin, ref = the reference part's mean count per
+// bin. Unbiased for a step blurred by symmetric noise; the cap keeps the
+// extra points of the reveal at the edge from pushing it into the hole.
+bool densityEdge(const std::vector<double>& v, double* edge) {
+  const int n_ref = static_cast<int>(std::lround(kEdgeRef / kEdgeBin));
+  const int nb = static_cast<int>(std::lround((kEdgeSolid + kEdgeSearch) / kEdgeBin));
+  std::vector<double> h(nb, 0.0);
+  for (double x : v) {
+    const int b = static_cast<int>(std::floor((x + kEdgeSolid) / kEdgeBin));
+    if (b >= 0 && b < nb) h[b] += 1;
+  }
+  double ref = 0;
+  for (int b = 0; b < n_ref; ++b) ref += h[b];
+  ref /= n_ref;
+  if (ref < 3) return false;  // too few points beside the hole to tell
+  double sum = 0;
+  for (int b = n_ref; b < nb; ++b) sum += std::min(h[b], ref);
+  *edge = -kEdgeSolid + kEdgeRef + sum / ref * kEdgeBin;
+  return true;
 }
 
 }  // namespace
@@ -125,6 +151,19 @@ std::vector<Opening> findOpenings(const std::vector<Eigen::Vector3f>& points, co
         }
       }
     }
+  if (const char* dir = std::getenv("ROBOBIM_BIM_DEBUG_DIR")) {
+    // the face's cells as a PGM (top row = top of the face): surface 255,
+    // hole 0, occluded / not seen 128 (for tuning, docs/bim.md)
+    static int counter = 0;
+    std::ostringstream img;
+    img << "P5\n" << nu << " " << nz << "\n255\n";
+    for (int b = nz - 1; b >= 0; --b)
+      for (int a = 0; a < nu; ++a) {
+        const std::uint8_t v = state[static_cast<size_t>(b) * nu + a];
+        img.put(static_cast<char>(v == 0 ? 255 : v == 1 ? 0 : 128));
+      }
+    std::ofstream(std::string(dir) + "/face_" + std::to_string(counter++) + ".pgm", std::ios::binary) << img.str();
+  }
   // Connected holes (4-neighbours).
   std::vector<int> label(state.size(), -1);
   int next = 0;
@@ -159,36 +198,30 @@ std::vector<Opening> findOpenings(const std::vector<Eigen::Vector3f>& points, co
       for (int a = amin; a <= amax; ++a) seen += state[static_cast<size_t>(b) * nu + a] == 1;
     const double fill = static_cast<double>(seen) / ((amax - amin + 1) * (bmax - bmin + 1));
     if (fill < params.min_hole_fill) continue;
-    // Refine the edges on the face's points: per row / column the innermost
-    // point beside the hole, the median over rows / columns.
-    const double margin = 0.3;
-    std::vector<double> lefts, rights, tops, bottoms;
+    // Refine the edges on the face's points: along each side the position
+    // where the point density drops to half the wall's (the 50 % crossing of
+    // a 1 cm profile; unbiased by noise that scatters points into the hole,
+    // unlike the innermost point).
+    std::vector<double> lv, rv, tv, bv;
     const double zr0 = bottom + c, zr1 = top - c, sr0 = left + c, sr1 = right - c;
-    std::vector<double> row_l(bmax - bmin + 1, -1e9), row_r(bmax - bmin + 1, 1e9);
-    std::vector<double> col_t(amax - amin + 1, 1e9), col_b(amax - amin + 1, -1e9);
     for (const auto& p : sz) {
       const double s = p.x(), z = p.y();
       if (z > zr0 && z < zr1) {
-        const int row = std::clamp(static_cast<int>(std::floor((z - z0) / c)) - bmin, 0, bmax - bmin);
-        if (s < left + 0.5 * c && s > left - margin) row_l[row] = std::max(row_l[row], s);
-        if (s > right - 0.5 * c && s < right + margin) row_r[row] = std::min(row_r[row], s);
+        if (s < left + kEdgeSearch && s > left - kEdgeSolid) lv.push_back(s - left);
+        if (s > right - kEdgeSearch && s < right + kEdgeSolid) rv.push_back(right - s);
       }
       if (s > sr0 && s < sr1) {
-        const int col = std::clamp(static_cast<int>(std::floor((s - s0) / c)) - amin, 0, amax - amin);
-        if (z > top - 0.5 * c && z < top + margin) col_t[col] = std::min(col_t[col], z);
-        if (z < bottom + 0.5 * c && z > bottom - margin) col_b[col] = std::max(col_b[col], z);
+        if (z > top - kEdgeSearch && z < top + kEdgeSolid) tv.push_back(top - z);
+        if (z < bottom + kEdgeSearch && z > bottom - kEdgeSolid) bv.push_back(z - bottom);
       }
     }
-    for (double v : row_l) if (v > -1e8) lefts.push_back(v);
-    for (double v : row_r) if (v < 1e8) rights.push_back(v);
-    for (double v : col_t) if (v < 1e8) tops.push_back(v);
-    for (double v : col_b) if (v > -1e8) bottoms.push_back(v);
-    if (lefts.size() >= 2) left = median(lefts);
-    if (rights.size() >= 2) right = median(rights);
-    if (tops.size() >= 2) top = median(tops);
+    double e;
+    if (densityEdge(lv, &e)) left += e;
+    if (densityEdge(rv, &e)) right -= e;
+    if (densityEdge(tv, &e)) top -= e;
     const bool door = bottom <= z0 + params.door_floor_gap;
     if (door) bottom = z0;
-    else if (bottoms.size() >= 2) bottom = median(bottoms);
+    else if (densityEdge(bv, &e)) bottom += e;
     Opening o;
     o.kind = door ? "door" : "window";
     o.width = right - left;

@@ -175,18 +175,51 @@ std::vector<WallFace> buildFaces(const std::vector<Eigen::Vector3f>& points, con
   // Region growing leaves out the points near edges and corners (their
   // normals bend): a face's points are all points within the plane distance
   // of its plane and inside its extent (+ a margin), the extent re-measured.
-  const double m = 0.15;
+  // The extent also grows along the line while the plane keeps its points
+  // (parts region growing missed: noisy or seen at a grazing angle), across
+  // gaps up to params.extend_gap.
+  const double m = 0.15, bin = 0.05;
   for (WallFace& f : out) {
     const Eigen::Vector2d u = f.u();
-    std::vector<int> idx;
-    std::vector<double> us, zs;
+    std::vector<int> cand;
+    std::vector<double> cs;
     for (size_t i = 0; i < points.size(); ++i) {
       const Eigen::Vector2d q = points[i].head<2>().cast<double>();
       if (std::abs(f.normal.dot(q) - f.d) > params.plane_distance) continue;
-      const double s = u.dot(q), z = points[i].z();
-      if (s < f.u_min - m || s > f.u_max + m || z < f.z_min - m || z > f.z_max + m) continue;
-      idx.push_back(static_cast<int>(i));
-      us.push_back(s), zs.push_back(z);
+      const double z = points[i].z();
+      if (z < f.z_min - m || z > f.z_max + m) continue;
+      cand.push_back(static_cast<int>(i));
+      cs.push_back(u.dot(q));
+    }
+    if (cand.empty()) continue;
+    const double lo = *std::min_element(cs.begin(), cs.end()), hi = *std::max_element(cs.begin(), cs.end());
+    const int nb = static_cast<int>((hi - lo) / bin) + 1;
+    std::vector<int> hist(nb, 0);
+    for (double v : cs) ++hist[static_cast<int>((v - lo) / bin)];
+    const int b0 = std::clamp(static_cast<int>((f.u_min - lo) / bin), 0, nb - 1);
+    const int b1 = std::clamp(static_cast<int>((f.u_max - lo) / bin), 0, nb - 1);
+    std::vector<int> inside(hist.begin() + b0, hist.begin() + b1 + 1);
+    std::nth_element(inside.begin(), inside.begin() + static_cast<long>(inside.size() / 2), inside.end());
+    const double need = std::max(3.0, 0.15 * inside[inside.size() / 2]);
+    const int max_gap = static_cast<int>(params.extend_gap / bin);
+    int e1 = b1, gap = 0;
+    for (int b = b1 + 1; b < nb && gap <= max_gap; ++b) {
+      if (hist[b] >= need) e1 = b, gap = 0;
+      else ++gap;
+    }
+    int e0 = b0;
+    gap = 0;
+    for (int b = b0 - 1; b >= 0 && gap <= max_gap; --b) {
+      if (hist[b] >= need) e0 = b, gap = 0;
+      else ++gap;
+    }
+    const double umin = std::min(f.u_min, lo + e0 * bin), umax = std::max(f.u_max, lo + (e1 + 1) * bin);
+    std::vector<int> idx;
+    std::vector<double> us, zs;
+    for (size_t k = 0; k < cand.size(); ++k) {
+      if (cs[k] < umin - m || cs[k] > umax + m) continue;
+      idx.push_back(cand[k]);
+      us.push_back(cs[k]), zs.push_back(points[cand[k]].z());
     }
     if (idx.size() < f.indices.size()) continue;
     f.indices = std::move(idx);

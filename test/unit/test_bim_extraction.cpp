@@ -48,6 +48,17 @@ std::vector<Eigen::Vector3d> roomPath() {
 
 const Scan& roomScan() {
   static const Scan s = robobim::bim::test::scanScene(room(), roomPath());
+  if (const char* dump = std::getenv("BIM_TEST_DUMP_CLOUD")) {  // for tuning: the scan as a PLY
+    std::string body;
+    for (size_t i = 0; i < s.points.size(); ++i) {
+      body.append(reinterpret_cast<const char*>(s.points[i].data()), 12);
+      body.append(reinterpret_cast<const char*>(&s.times[i]), 8);
+    }
+    robobim::writeFileAtomic(dump, "ply\nformat binary_little_endian 1.0\nelement vertex " +
+                                       std::to_string(s.points.size()) +
+                                       "\nproperty float x\nproperty float y\nproperty float z\nproperty double time\n"
+                                       "end_header\n" + body);
+  }
   return s;
 }
 

@@ -37,10 +37,10 @@ namespace bim {
 struct BimParams {
   // Segmentation
   double segmentation_voxel = 0.05;   // [m] region growing runs on this voxel grid
-  int normal_neighbours = 16;
+  int normal_neighbours = 24;
   int region_neighbours = 12;
-  double smoothness_deg = 4.0;        // region growing: max normal angle between neighbours
-  double curvature_threshold = 0.04;
+  double smoothness_deg = 6.0;        // region growing: max normal angle between neighbours
+  double curvature_threshold = 0.15;
   int min_segment_points = 40;        // on the voxel grid
   double plane_distance = 0.03;       // [m] full-cloud inliers of a segment's plane
   double vertical_tolerance_deg = 5;  // |n.z| < sin: vertical face; > cos: horizontal
@@ -49,8 +49,9 @@ struct BimParams {
   double slab_thickness = 0.2;        // [m] of the IFC slabs (not measured)
   // Faces and walls
   double coplanar_angle_deg = 2.0;
-  double coplanar_distance = 0.025;   // [m]
+  double coplanar_distance = 0.03;    // [m]
   double merge_gap = 3.0;             // [m] coplanar faces this close along the line are one face
+  double extend_gap = 0.3;            // [m] a face grows along its plane's points across gaps this long
   double min_face_length = 0.5;       // [m]
   double min_face_height = 1.2;       // [m]
   double ceiling_reach = 0.3;         // [m] a wall face's top is at most this far below the ceiling
@@ -91,6 +92,7 @@ void forEachParameter(BimParams& c, V&& v) {
   v("coplanar_angle_deg", c.coplanar_angle_deg);
   v("coplanar_distance", c.coplanar_distance);
   v("merge_gap", c.merge_gap);
+  v("extend_gap", c.extend_gap);
   v("min_face_length", c.min_face_length);
   v("min_face_height", c.min_face_height);
   v("ceiling_reach", c.ceiling_reach);

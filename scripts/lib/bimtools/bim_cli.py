@@ -2,8 +2,12 @@
 
 Runs `robobim bim-extract` (C++: walls, slabs, openings, columns ->
 RUN_DIR/model.json), then writes RUN_DIR/model.ifc (IFC4, IfcOpenShell,
-validated) and the floor plan RUN_DIR/plan.svg + plan.png. Prints one JSON
-summary line; exit 1 with 'error: ...' on bad input."""
+validated) and the floor plan RUN_DIR/plan.svg + plan.png. With --export it
+first writes the survey formats too (cloud.las, cloud.e57: robobim export).
+With --report FILE the outcome of each step (files, seconds, or the error)
+is merged into that report.json under "survey_export" and "bim" (scripts/demo
+does this at the end of every run; the report's own "ok" is left alone).
+Prints one JSON summary line; exit 1 with 'error: ...' on bad input."""
 import argparse
 import json
 import os
@@ -26,14 +30,56 @@ def main(argv=None):
     ap.add_argument("--set", action="append", default=[], metavar="NAME=VALUE", help="extraction parameter")
     ap.add_argument("--no-ifc", action="store_true")
     ap.add_argument("--no-plan", action="store_true")
+    ap.add_argument("--export", action="store_true", help="also write cloud.las and cloud.e57 first")
+    ap.add_argument("--laz", action="store_true", help="with --export: cloud.laz too")
+    ap.add_argument("--report", help="merge the outcome into this report.json")
     a = ap.parse_args(argv)
+    rc = 0
+    if a.export:
+        rc |= _step(a, "survey_export", _export)
+    rc |= _step(a, "bim", run)
+    return rc
+
+
+def _export(a):
+    from .export_cli import run as export_run
+    return export_run(argparse.Namespace(run_dir=a.run_dir, las=True, laz=a.laz, e57=True, cloud=None, trajectory=None,
+                                         out_dir=a.out_dir, urdf=None, e57_scan_seconds=10.0))
+
+
+def _step(a, key, fn):
+    t0 = time.time()
     try:
-        out = run(a)
+        out = fn(a)
+        entry = {"ok": True, **out}
+        rc = 0
+        print(json.dumps(out))
     except BimError as e:
         print("error: %s" % e, file=sys.stderr)
-        return 1
-    print(json.dumps(out))
-    return 0
+        entry = {"ok": False, "error": str(e)}
+        rc = 1
+    except Exception as e:  # an unexpected failure still lands in the report
+        print("error: %s: %s" % (type(e).__name__, e), file=sys.stderr)
+        entry = {"ok": False, "error": "%s: %s" % (type(e).__name__, e)}
+        rc = 1
+    entry.setdefault("seconds", round(time.time() - t0, 3))
+    if a.report:
+        _merge_report(a.report, key, entry)
+    return rc
+
+
+def _merge_report(path, key, entry):
+    from .atomic import write_text
+    try:
+        with open(path) as f:
+            report = json.load(f)
+    except (OSError, ValueError):
+        report = {}
+    report[key] = entry
+    try:
+        write_text(path, json.dumps(report, indent=1) + "\n")
+    except (BimError, OSError) as e:
+        print("error: cannot update '%s': %s" % (path, e), file=sys.stderr)
 
 
 def run(a):

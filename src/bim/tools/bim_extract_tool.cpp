@@ -11,6 +11,7 @@
 #include <chrono>
 #include <cstdlib>
 #include <iostream>
+#include <sstream>
 #include <stdexcept>
 #include <string>
 
@@ -25,6 +26,7 @@ void usage(std::ostream& os) {
         "floor and ceiling slabs, walls (paired faces or one-sided with the default thickness),\n"
         "doors and windows (holes the sensor path could see: trajectory.tum), and columns, and\n"
         "writes them as JSON to --out (default RUN_DIR/model.json, written atomically).\n"
+        "--segments FILE also writes the planar segments (JSON) for tuning.\n"
         "--set changes a parameter of BimParams (include/robobim/bim/model.h), e.g.\n"
         "--set default_thickness=0.25. Exit 1 with 'error: ...' on bad input.\n";
 }
@@ -37,7 +39,7 @@ bool isFile(const std::string& p) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  std::string run, cloud_path, traj_path, out, urdf, robot_yaml;
+  std::string run, cloud_path, traj_path, out, urdf, robot_yaml, segments_out;
   bim::BimParams params;
   try {
     for (int i = 1; i < argc; ++i) {
@@ -54,6 +56,7 @@ int main(int argc, char** argv) {
       else if (a == "--out") out = next();
       else if (a == "--urdf") urdf = next();
       else if (a == "--robot-yaml") robot_yaml = next();
+      else if (a == "--segments") segments_out = next();
       else if (a == "--set") {
         const std::string kv = next();
         const size_t eq = kv.find('=');
@@ -114,6 +117,21 @@ int main(int argc, char** argv) {
       path.positions.push_back(traj.poses[i] * pivot);
     }
     const bim::Model model = bim::extractModel(cloud.points, cloud.times, path, params);
+    if (!segments_out.empty()) {  // the planar segments, for tuning (docs/bim.md)
+      std::ostringstream s;
+      s << "[";
+      const auto segs = bim::segmentPlanes(cloud.points, params);
+      for (size_t i = 0; i < segs.size(); ++i) {
+        Eigen::Vector3d lo = Eigen::Vector3d::Constant(1e9), hi = -lo;
+        for (int k : segs[i].indices) lo = lo.cwiseMin(cloud.points[k].cast<double>()), hi = hi.cwiseMax(cloud.points[k].cast<double>());
+        s << (i ? ",\n" : "\n") << "{\"normal\": [" << segs[i].normal.x() << ", " << segs[i].normal.y() << ", "
+          << segs[i].normal.z() << "], \"d\": " << segs[i].d << ", \"points\": " << segs[i].indices.size()
+          << ", \"rms\": " << segs[i].rms << ", \"min\": [" << lo.x() << ", " << lo.y() << ", " << lo.z()
+          << "], \"max\": [" << hi.x() << ", " << hi.y() << ", " << hi.z() << "]}";
+      }
+      s << "\n]\n";
+      writeFileAtomic(segments_out, s.str());
+    }
     writeFileAtomic(out, bim::modelJson(model, params, cloud_path));
     const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     size_t openings = 0;
