@@ -3,6 +3,7 @@
 #include <cmath>
 #include <cstring>
 #include <fstream>
+#include <limits>
 #include <sstream>
 #include <stdexcept>
 
@@ -25,7 +26,15 @@ std::uint64_t CloudAccumulator::key(std::int64_t i, std::int64_t j, std::int64_t
 size_t CloudAccumulator::add(const std::uint8_t* records, size_t count, size_t step,
                              std::uint32_t xo, std::uint32_t yo, std::uint32_t zo, int io,
                              const Eigen::Isometry3d& map_T_cloud) {
+  return add(records, count, step, xo, yo, zo, io, -1, -1, 0.0, map_T_cloud);
+}
+
+size_t CloudAccumulator::add(const std::uint8_t* records, size_t count, size_t step,
+                             std::uint32_t xo, std::uint32_t yo, std::uint32_t zo, int io, int to, int ro,
+                             double stamp, const Eigen::Isometry3d& map_T_cloud) {
   size_t created = 0;
+  if (to >= 0 && count > 0) has_time_ = true;
+  if (ro >= 0 && count > 0) has_ring_ = true;
   const Eigen::Matrix3d R = map_T_cloud.linear();
   const Eigen::Vector3d t = map_T_cloud.translation();
   for (size_t n = 0; n < count; ++n) {
@@ -47,7 +56,15 @@ size_t CloudAccumulator::add(const std::uint8_t* records, size_t count, size_t s
         continue;
       }
       index_.emplace(k, static_cast<std::uint32_t>(points_.size()));
-      points_.push_back({q.x(), q.y(), q.z(), std::isfinite(in) ? in : 0.0, 1});
+      double t = std::numeric_limits<double>::quiet_NaN();
+      std::uint16_t ring = 0;
+      if (to >= 0) {
+        float dt;
+        std::memcpy(&dt, p + to, 4);
+        t = stamp + dt;
+      }
+      if (ro >= 0) std::memcpy(&ring, p + ro, 2);
+      points_.push_back({q.x(), q.y(), q.z(), std::isfinite(in) ? in : 0.0, 1, t, ring});
       ++created;
     } else {
       Cell& c = points_[it->second];
@@ -68,18 +85,41 @@ std::vector<CloudAccumulator::Point> CloudAccumulator::points() const {
   return out;
 }
 
+std::vector<double> CloudAccumulator::times() const {
+  std::vector<double> out;
+  out.reserve(points_.size());
+  for (const Cell& c : points_) out.push_back(c.time);
+  return out;
+}
+
+std::vector<std::uint16_t> CloudAccumulator::rings() const {
+  std::vector<std::uint16_t> out;
+  out.reserve(points_.size());
+  for (const Cell& c : points_) out.push_back(c.ring);
+  return out;
+}
+
 void CloudAccumulator::clear() {
   index_.clear();
   points_.clear();
   added_ = refused_ = 0;
+  has_time_ = has_ring_ = false;
+}
+
+CloudFile CloudAccumulator::file() const {
+  CloudFile c;
+  c.points = points();
+  if (has_time_) c.times = times();
+  if (has_ring_) c.rings = rings();
+  return c;
 }
 
 void CloudAccumulator::writePly(const std::string& path) const {
-  writePlyXYZI(path, points(), "RoboBIM accumulated deskewed cloud, frame map, voxel " + std::to_string(voxel_) + " m");
+  writeCloudPly(path, file(), "RoboBIM accumulated deskewed cloud, frame map, voxel " + std::to_string(voxel_) + " m");
 }
 
 void CloudAccumulator::writePcd(const std::string& path) const {
-  writePcdXYZI(path, points(), "RoboBIM accumulated deskewed cloud (frame map)");
+  writeCloudPcd(path, file(), "RoboBIM accumulated deskewed cloud (frame map)");
 }
 
 }  // namespace deskew

@@ -46,7 +46,7 @@ class CloudAccumulatorNodelet : public nodelet::Nodelet {
     pnh.param<std::string>("pcd_path", pcd_path_, "");
     pnh.param("save_on_shutdown", save_on_shutdown_, true);
     pnh.param("every_n", every_n_, 1);
-    pnh.param("tf_timeout", tf_timeout_, 1.0);
+    pnh.param("time_fieldout", time_fieldout_, 1.0);
     double publish_interval = 2.0;
     pnh.param("publish_interval", publish_interval, 2.0);
     if (!(voxel > 0) || max_points <= 0 || every_n_ < 1) {
@@ -101,7 +101,7 @@ class CloudAccumulatorNodelet : public nodelet::Nodelet {
       try {
         tf = tf_buffer_->lookupTransform(map_frame_, c->header.frame_id, c->header.stamp);
       } catch (const tf2::TransformException& e) {
-        if ((ros::Time::now() - c->header.stamp).toSec() < tf_timeout_) return;  // wait for TF
+        if ((ros::Time::now() - c->header.stamp).toSec() < time_fieldout_) return;  // wait for TF
         NODELET_ERROR_THROTTLE(5.0, "CloudAccumulator: %s; cloud stamped %.3f skipped", e.what(),
                                c->header.stamp.toSec());
         ++rejected_;
@@ -110,13 +110,22 @@ class CloudAccumulatorNodelet : public nodelet::Nodelet {
       }
       namespace ra = ros_adapter;
       const ra::CloudView v(*c, {{"x", ra::kFloat32}, {"y", ra::kFloat32}, {"z", ra::kFloat32},
-                                 {"intensity", ra::kAnyNumeric, false}});
-      const ra::CloudField* in = v.field("intensity");
-      const int intensity = in && in->datatype == sensor_msgs::PointField::FLOAT32 ? static_cast<int>(in->offset) : -1;
+                                 {"intensity", ra::kAnyNumeric, false}, {"time", ra::kAnyNumeric, false},
+                                 {"ring", ra::kAnyNumeric, false}});
+      // Optional fields are used in the one type the accumulator reads: time
+      // (float32 s after the stamp) and ring (uint16) give each voxel its first
+      // point's, for the survey exports (docs/bim.md).
+      const auto offsetIf = [&v](const char* name, uint8_t datatype) {
+        const ra::CloudField* f = v.field(name);
+        return f && f->datatype == datatype ? static_cast<int>(f->offset) : -1;
+      };
+      const int intensity = offsetIf("intensity", sensor_msgs::PointField::FLOAT32);
+      const int time = offsetIf("time", sensor_msgs::PointField::FLOAT32);
+      const int ring = offsetIf("ring", sensor_msgs::PointField::UINT16);
       for (uint32_t row = 0; row < c->height; ++row)
         map_->add(c->data.data() + static_cast<size_t>(row) * c->row_step, c->width, c->point_step,
-                  v.field("x")->offset, v.field("y")->offset, v.field("z")->offset, intensity,
-                  tf2::transformToEigen(tf));
+                  v.field("x")->offset, v.field("y")->offset, v.field("z")->offset, intensity, time, ring,
+                  c->header.stamp.toSec(), tf2::transformToEigen(tf));
       ++clouds_;
       if (map_->full() && !warned_full_) {
         NODELET_WARN("CloudAccumulator: map holds max_points = %zu voxels; new voxels are refused", map_->size());
@@ -182,7 +191,7 @@ class CloudAccumulatorNodelet : public nodelet::Nodelet {
   std::string map_frame_, ply_path_, pcd_path_;
   bool save_on_shutdown_ = true, warned_full_ = false;
   int every_n_ = 1;
-  double tf_timeout_ = 1.0;
+  double time_fieldout_ = 1.0;
   uint64_t received_ = 0, clouds_ = 0, rejected_ = 0;
   std::unique_ptr<CloudAccumulator> map_;
   std::deque<sensor_msgs::PointCloud2ConstPtr> pending_;

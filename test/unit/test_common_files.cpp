@@ -169,6 +169,48 @@ TEST(CloudFiles, RoundTripAndLyingHeaders) {
   EXPECT_TRUE(contains(errorOf([&] { readPlyXYZI(d); }), "is a directory"));
 }
 
+TEST(CloudFiles, TimeAndRingRoundTripAndForeignLayouts) {
+  const std::string d = tempDir();
+  CloudFile c;
+  c.points = {{1, 2, 3, 4}, {5, 6, 7, 8}};
+  c.times = {1700000000.125, 1700000000.25};  // needs double: float would lose the millisecond
+  c.rings = {3, 31};
+  writeCloudPly(d + "/t.ply", c, "frame map");
+  writeCloudPcd(d + "/t.pcd", c, "frame map");
+  for (const std::string f : {"/t.ply", "/t.pcd"}) {
+    const CloudFile r = readCloudFile(d + f);
+    ASSERT_EQ(r.points.size(), 2u) << f;
+    ASSERT_EQ(r.times.size(), 2u) << f;
+    ASSERT_EQ(r.rings.size(), 2u) << f;
+    EXPECT_EQ(r.times[0], 1700000000.125) << f;
+    EXPECT_EQ(r.rings[1], 31) << f;
+    EXPECT_EQ(r.points[1].intensity, 8.0f) << f;
+    EXPECT_EQ(r.fields, (std::vector<std::string>{"x", "y", "z", "intensity", "time", "ring"})) << f;
+  }
+  // Without intensity, with a uchar one: x y z still read, intensity 0 or converted.
+  {
+    std::ofstream o(d + "/u.ply", std::ios::binary);
+    o << "ply\nformat binary_little_endian 1.0\nelement vertex 1\nproperty float x\nproperty float y\n"
+         "property float z\nproperty uchar intensity\nend_header\n";
+    const float xyz[3] = {1, 2, 3};
+    o.write(reinterpret_cast<const char*>(xyz), 12);
+    o.put(static_cast<char>(200));
+  }
+  const CloudFile u = readCloudFile(d + "/u.ply");
+  ASSERT_EQ(u.points.size(), 1u);
+  EXPECT_EQ(u.points[0].intensity, 200.0f);
+  EXPECT_TRUE(u.times.empty());
+  // Truncated (a byte short) and trailing garbage are both named.
+  const std::string ply = readFile(d + "/t.ply", "cloud");
+  std::ofstream(d + "/short.ply", std::ios::binary) << ply.substr(0, ply.size() - 1);
+  EXPECT_TRUE(contains(errorOf([&] { readCloudFile(d + "/short.ply"); }), "truncated"));
+  std::ofstream(d + "/long.ply", std::ios::binary) << ply << "xyz";
+  EXPECT_TRUE(contains(errorOf([&] { readCloudFile(d + "/long.ply"); }), "3 bytes after"));
+  c.rings.pop_back();
+  EXPECT_TRUE(contains(errorOf([&] { writeCloudPly(d + "/bad.ply", c, ""); }), "1 rings for 2 points"));
+  EXPECT_TRUE(contains(errorOf([&] { readCloudFile(d + "/t.xyz"); }), "unknown cloud format"));
+}
+
 TEST(Geometry, OneDefinitionOfEach) {
   EXPECT_DOUBLE_EQ(wrapAngle(M_PI), M_PI);
   EXPECT_NEAR(wrapAngle(-M_PI), M_PI, 1e-12);
