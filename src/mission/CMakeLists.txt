@@ -8,6 +8,7 @@ add_library(robobim_mission
   end_condition.cpp
   frontier.cpp
   explorer.cpp
+  scan_plan.cpp
 )
 target_link_libraries(robobim_mission robobim_common)
 install(TARGETS robobim_mission
@@ -16,5 +17,7 @@ install(TARGETS robobim_mission
 
 if(CATKIN_ENABLE_TESTING)
   robobim_add_gtest(test_mission_explore ${PROJECT_SOURCE_DIR}/test/unit/test_mission_explore.cpp
+                    LIBS robobim_mission)
+  robobim_add_gtest(test_mission_scan_plan ${PROJECT_SOURCE_DIR}/test/unit/test_mission_scan_plan.cpp
                     LIBS robobim_mission)
 endif()

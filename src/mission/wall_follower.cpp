@@ -92,22 +92,21 @@ bool isBoundaryCell(const GridAnalysis& a, const Cell& c, int dir) {
   return dir >= 0 && dir < 8 && a.fits(c) && !a.fits(c.x() + kDx8[dir], c.y() + kDy8[dir]);
 }
 
-BoundaryTrace traceBoundary(const GridAnalysis& a, const Cell& start, int dir, double max_length) {
+BoundaryTrace traceRegionBoundary(const std::function<bool(int, int)>& in, double res, const Cell& start, int dir,
+                                  double max_length, size_t max_cells) {
   BoundaryTrace t;
-  if (!isBoundaryCell(a, start, dir)) return t;
-  const double res = a.resolution();
+  if (dir < 0 || dir >= 8 || !in(start.x(), start.y()) || in(start.x() + kDx8[dir], start.y() + kDy8[dir])) return t;
   t.cells.push_back(start);
   t.dirs.push_back(dir);
   t.arc.push_back(0);
   Cell c = start;
   int b = dir;
-  const size_t limit = 4 * static_cast<size_t>(a.width()) * a.height() + 8;
-  while (t.arc.back() < max_length && t.cells.size() < limit) {
+  while (t.arc.back() < max_length && t.cells.size() < max_cells) {
     bool found = false;
     for (int m = 1; m <= 8; ++m) {
       const int k = (b + m) % 8;
       const Cell n(c.x() + kDx8[k], c.y() + kDy8[k]);
-      if (!a.fits(n)) continue;
+      if (!in(n.x(), n.y())) continue;
       const int kp = (k + 7) % 8;
       const Cell prev(c.x() + kDx8[kp], c.y() + kDy8[kp]);
       b = dirIndex(prev.x() - n.x(), prev.y() - n.y());
@@ -117,11 +116,20 @@ BoundaryTrace traceBoundary(const GridAnalysis& a, const Cell& start, int dir, d
       break;
     }
     if (!found || b < 0) break;  // an isolated cell
+    if (c == start && b == dir) {  // the whole loop
+      t.arc.pop_back();
+      t.closed = true;
+      break;
+    }
     t.cells.push_back(c);
     t.dirs.push_back(b);
-    if (c == start && b == dir) break;  // the whole loop
   }
   return t;
+}
+
+BoundaryTrace traceBoundary(const GridAnalysis& a, const Cell& start, int dir, double max_length) {
+  return traceRegionBoundary([&a](int i, int j) { return a.fits(i, j); }, a.resolution(), start, dir, max_length,
+                             4 * static_cast<size_t>(a.width()) * a.height() + 8);
 }
 
 bool findBoundaryStart(const GridAnalysis& a, const Eigen::Vector2d& p, double max_distance, bool prefer_outer,

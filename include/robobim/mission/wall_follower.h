@@ -23,6 +23,7 @@
 #include "robobim/common/geometry.h"
 #include "robobim/mission/grid_analysis.h"
 
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -139,8 +140,12 @@ struct BoundaryTrace {
   std::vector<Cell> cells;
   std::vector<int> dirs;
   std::vector<double> arc;  // [m] along the trace
+  bool closed = false;      // came back to the start: cells hold the whole loop once
 };
 BoundaryTrace traceBoundary(const GridAnalysis& a, const Cell& start, int dir, double max_length);
+// The same for any region (in(i, j) true inside; false outside the grid).
+BoundaryTrace traceRegionBoundary(const std::function<bool(int, int)>& in, double res, const Cell& start, int dir,
+                                  double max_length, size_t max_cells);
 // A boundary cell of the footprint-free region near p (within max_distance
 // [m]) whose outside neighbour faces the nearest blocked cell, preferring
 // boundaries of the blocked component that reaches the grid's edge (walls,
