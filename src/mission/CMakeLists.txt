@@ -9,8 +9,12 @@ add_library(robobim_mission
   frontier.cpp
   explorer.cpp
   scan_plan.cpp
+  coverage.cpp
+  state_machine.cpp
+  mission_store.cpp
 )
-target_link_libraries(robobim_mission robobim_common)
+target_include_directories(robobim_mission SYSTEM PRIVATE ${YAML_CPP_INCLUDE_DIR})
+target_link_libraries(robobim_mission robobim_common ${YAML_CPP_LIBRARIES})
 install(TARGETS robobim_mission
   ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION})
@@ -19,5 +23,7 @@ if(CATKIN_ENABLE_TESTING)
   robobim_add_gtest(test_mission_explore ${PROJECT_SOURCE_DIR}/test/unit/test_mission_explore.cpp
                     LIBS robobim_mission)
   robobim_add_gtest(test_mission_scan_plan ${PROJECT_SOURCE_DIR}/test/unit/test_mission_scan_plan.cpp
+                    LIBS robobim_mission)
+  robobim_add_gtest(test_mission_state ${PROJECT_SOURCE_DIR}/test/unit/test_mission_state.cpp
                     LIBS robobim_mission)
 endif()
