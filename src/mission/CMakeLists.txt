@@ -27,3 +27,29 @@ if(CATKIN_ENABLE_TESTING)
   robobim_add_gtest(test_mission_state ${PROJECT_SOURCE_DIR}/test/unit/test_mission_state.cpp
                     LIBS robobim_mission)
 endif()
+
+# The planner behind the GoalPlanner interface; the scan model's table.
+add_library(robobim_mission_planning planner_adapter.cpp)
+target_link_libraries(robobim_mission_planning robobim_mission robobim_planning)
+add_library(robobim_mission_quality scan_parameters.cpp)
+target_link_libraries(robobim_mission_quality robobim_mission robobim_quality)
+install(TARGETS robobim_mission_planning robobim_mission_quality
+  ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
+  LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION})
+
+# `robobim evaluate`: scores a run folder against its simulator world.
+add_library(robobim_mission_eval evaluation.cpp)
+target_include_directories(robobim_mission_eval SYSTEM PRIVATE ${YAML_CPP_INCLUDE_DIR})
+target_link_libraries(robobim_mission_eval robobim_mission robobim_sim)
+install(TARGETS robobim_mission_eval
+  ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
+  LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION})
+robobim_add_tool(evaluate tools/evaluate_tool.cpp LIBS robobim_mission_eval)
+target_compile_definitions(robobim_evaluate PRIVATE ROBOBIM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+if(CATKIN_ENABLE_TESTING)
+  robobim_add_gtest(test_mission_evaluate ${PROJECT_SOURCE_DIR}/test/unit/test_mission_evaluate.cpp
+                    LIBS robobim_mission_eval)
+  robobim_add_gtest(test_mission_planner_adapter ${PROJECT_SOURCE_DIR}/test/unit/test_mission_planner_adapter.cpp
+                    LIBS robobim_mission_planning)
+endif()

@@ -1,0 +1,794 @@
+#include "robobim/mission/evaluation.h"
+
+#include "robobim/common/file_io.h"
+#include "robobim/common/yaml_reader.h"
+#include "robobim/mission/grid_analysis.h"
+#include "robobim/sim/occupancy_grid.h"
+#include "robobim/sim/ray_caster.h"
+#include "robobim/sim/world.h"
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <cstring>
+#include <fstream>
+#include <iomanip>
+#include <limits>
+#include <map>
+#include <mutex>
+#include <tuple>
+#include <sstream>
+#include <stdexcept>
+#include <unordered_map>
+
+namespace robobim {
+namespace mission {
+
+namespace {
+
+using Vec3 = Eigen::Vector3d;
+
+// Ericson, Real-Time Collision Detection 5.1.5.
+Vec3 closestOnTriangle(const Vec3& p, const Vec3& a, const Vec3& b, const Vec3& c) {
+  const Vec3 ab = b - a, ac = c - a, ap = p - a;
+  const double d1 = ab.dot(ap), d2 = ac.dot(ap);
+  if (d1 <= 0 && d2 <= 0) return a;
+  const Vec3 bp = p - b;
+  const double d3 = ab.dot(bp), d4 = ac.dot(bp);
+  if (d3 >= 0 && d4 <= d3) return b;
+  const double vc = d1 * d4 - d3 * d2;
+  if (vc <= 0 && d1 >= 0 && d3 <= 0) return a + ab * (d1 / (d1 - d3));
+  const Vec3 cp = p - c;
+  const double d5 = ab.dot(cp), d6 = ac.dot(cp);
+  if (d6 >= 0 && d5 <= d6) return c;
+  const double vb = d5 * d2 - d1 * d6;
+  if (vb <= 0 && d2 >= 0 && d6 <= 0) return a + ac * (d2 / (d2 - d6));
+  const double va = d3 * d6 - d5 * d4;
+  if (va <= 0 && (d4 - d3) >= 0 && (d5 - d6) >= 0) return b + (c - b) * ((d4 - d3) / ((d4 - d3) + (d5 - d6)));
+  const double denom = 1.0 / (va + vb + vc);
+  return a + ab * (vb * denom) + ac * (vc * denom);
+}
+
+// Triangles per cell of a uniform 3D grid (each triangle listed in the cells
+// its bounding box, grown by `reach`, overlaps).
+class TriangleGrid {
+ public:
+  TriangleGrid(const sim::TriangleMesh& m, double cell, double reach) : mesh_(m), cell_(cell) {
+    const Eigen::AlignedBox3f b = m.bounds();
+    lo_ = b.min().cast<double>() - Vec3::Constant(reach + cell);
+    const Vec3 hi = b.max().cast<double>() + Vec3::Constant(reach + cell);
+    for (int k = 0; k < 3; ++k) n_[k] = std::max(1, static_cast<int>(std::ceil((hi[k] - lo_[k]) / cell)));
+    cells_.assign(static_cast<size_t>(n_[0]) * n_[1] * n_[2], {});
+    for (size_t t = 0; t < m.size(); ++t) {
+      Vec3 tlo = Vec3::Constant(1e300), thi = Vec3::Constant(-1e300);
+      for (int v = 0; v < 3; ++v) {
+        const Vec3 p = m.vertices[m.triangles[t][v]].cast<double>();
+        tlo = tlo.cwiseMin(p), thi = thi.cwiseMax(p);
+      }
+      int i0[3], i1[3];
+      for (int k = 0; k < 3; ++k) {
+        i0[k] = std::clamp(static_cast<int>((tlo[k] - reach - lo_[k]) / cell), 0, n_[k] - 1);
+        i1[k] = std::clamp(static_cast<int>((thi[k] + reach - lo_[k]) / cell), 0, n_[k] - 1);
+      }
+      for (int z = i0[2]; z <= i1[2]; ++z)
+        for (int y = i0[1]; y <= i1[1]; ++y)
+          for (int x = i0[0]; x <= i1[0]; ++x) cells_[index(x, y, z)].push_back(static_cast<int>(t));
+    }
+  }
+  // Distance to the nearest triangle listed in p's cell (inf when none: farther than `reach`).
+  double distance(const Vec3& p, int* triangle = nullptr) const {
+    int i[3];
+    for (int k = 0; k < 3; ++k) {
+      i[k] = static_cast<int>(std::floor((p[k] - lo_[k]) / cell_));
+      if (i[k] < 0 || i[k] >= n_[k]) return std::numeric_limits<double>::infinity();
+    }
+    double best = std::numeric_limits<double>::infinity();
+    for (int t : cells_[index(i[0], i[1], i[2])]) {
+      const auto& tri = mesh_.triangles[t];
+      const Vec3 q = closestOnTriangle(p, mesh_.vertices[tri[0]].cast<double>(), mesh_.vertices[tri[1]].cast<double>(),
+                                       mesh_.vertices[tri[2]].cast<double>());
+      const double d = (q - p).squaredNorm();
+      if (d < best) {
+        best = d;
+        if (triangle) *triangle = t;
+      }
+    }
+    return std::sqrt(best);
+  }
+
+ private:
+  size_t index(int x, int y, int z) const { return (static_cast<size_t>(z) * n_[1] + y) * n_[0] + x; }
+  const sim::TriangleMesh& mesh_;
+  double cell_;
+  Vec3 lo_;
+  int n_[3];
+  std::vector<std::vector<int>> cells_;
+};
+
+// Points hashed on a voxel grid, for "is there a point within r of q".
+class PointHash {
+ public:
+  PointHash(const std::vector<Eigen::Vector3f>& pts, double voxel) : pts_(pts), voxel_(voxel) {
+    order_.resize(pts.size());
+    std::vector<std::pair<uint64_t, uint32_t>> keyed(pts.size());
+    for (size_t k = 0; k < pts.size(); ++k) keyed[k] = {key(pts[k].cast<double>()), static_cast<uint32_t>(k)};
+    std::sort(keyed.begin(), keyed.end());
+    for (size_t k = 0; k < keyed.size(); ++k) order_[k] = keyed[k].second;
+    for (size_t k = 0; k < keyed.size();) {
+      size_t e = k;
+      while (e < keyed.size() && keyed[e].first == keyed[k].first) ++e;
+      ranges_[keyed[k].first] = {static_cast<uint32_t>(k), static_cast<uint32_t>(e)};
+      k = e;
+    }
+  }
+  bool anyWithin(const Vec3& q, double r) const {
+    const double r2 = r * r;
+    const int64_t c[3] = {cellOf(q.x()), cellOf(q.y()), cellOf(q.z())};
+    for (int dz = -1; dz <= 1; ++dz)
+      for (int dy = -1; dy <= 1; ++dy)
+        for (int dx = -1; dx <= 1; ++dx) {
+          auto it = ranges_.find(pack(c[0] + dx, c[1] + dy, c[2] + dz));
+          if (it == ranges_.end()) continue;
+          for (uint32_t k = it->second.first; k < it->second.second; ++k)
+            if ((pts_[order_[k]].cast<double>() - q).squaredNorm() <= r2) return true;
+        }
+    return false;
+  }
+
+ private:
+  int64_t cellOf(double v) const { return static_cast<int64_t>(std::floor(v / voxel_)); }
+  static uint64_t pack(int64_t x, int64_t y, int64_t z) {
+    return (static_cast<uint64_t>(x + (1 << 20)) << 42) | (static_cast<uint64_t>(y + (1 << 20)) << 21) |
+           static_cast<uint64_t>(z + (1 << 20));
+  }
+  uint64_t key(const Vec3& p) const { return pack(cellOf(p.x()), cellOf(p.y()), cellOf(p.z())); }
+  const std::vector<Eigen::Vector3f>& pts_;
+  double voxel_;
+  std::vector<uint32_t> order_;
+  std::unordered_map<uint64_t, std::pair<uint32_t, uint32_t>> ranges_;
+};
+
+struct Sample {
+  Vec3 p, n;
+  double area;
+  sim::Surface label;
+};
+
+double median(std::vector<double> v) {
+  if (v.empty()) return NAN;
+  const size_t m = v.size() / 2;
+  std::nth_element(v.begin(), v.begin() + m, v.end());
+  return v[m];
+}
+
+double quantile(std::vector<double>& v, double q) {
+  if (v.empty()) return NAN;
+  const size_t m = std::min(v.size() - 1, static_cast<size_t>(q * (v.size() - 1) + 0.5));
+  std::nth_element(v.begin(), v.begin() + m, v.end());
+  return v[m];
+}
+
+double pathLength(const std::vector<TrajectorySample>& t) {
+  if (t.size() < 2) return t.empty() ? NAN : 0.0;
+  double l = 0;
+  for (size_t k = 1; k < t.size(); ++k) l += (t[k].p - t[k - 1].p).head<2>().norm();
+  return l;
+}
+
+// Measures a line from the cloud: the median position along the line of the
+// points near each end.
+void measure(MeasurementLine& l, const std::vector<Eigen::Vector3f>& cloud, const EvaluationConfig& c) {
+  const Vec3 d = (l.to - l.from) / l.truth;
+  std::vector<double> sa, sb;
+  for (const auto& pf : cloud) {
+    const Vec3 p = pf.cast<double>() - l.from;
+    const double s = p.dot(d);
+    if ((p - s * d).norm() > c.line_band) continue;
+    if (std::abs(s) <= c.line_end_window) sa.push_back(s);
+    else if (std::abs(s - l.truth) <= c.line_end_window) sb.push_back(s);
+  }
+  l.points_from = static_cast<int>(sa.size());
+  l.points_to = static_cast<int>(sb.size());
+  if (sa.size() < 5 || sb.size() < 5) {
+    l.note = "too few points at an end (" + std::to_string(sa.size()) + " / " + std::to_string(sb.size()) + ")";
+    return;
+  }
+  l.measured = median(sb) - median(sa);
+  l.error = l.measured - l.truth;
+  l.error_pct = std::abs(l.error) / l.truth * 100.0;
+}
+
+std::string num(double v, int prec = 6) {
+  if (!std::isfinite(v)) return "null";
+  std::ostringstream s;
+  s.precision(prec);
+  s << v;
+  return s.str();
+}
+
+std::string quoted(const std::string& s) {
+  std::string o = "\"";
+  for (char ch : s) {
+    if (ch == '"' || ch == '\\') o += '\\', o += ch;
+    else if (ch == '\n') o += "\\n";
+    else o += ch;
+  }
+  return o + "\"";
+}
+
+}  // namespace
+
+EvaluationResult evaluateRun(const EvaluationInputs& in, const sim::World& world, const EvaluationConfig& c) {
+  const auto t_start = std::chrono::steady_clock::now();
+  EvaluationResult r;
+  const Eigen::Isometry3d map_T_world = world.mapFromWorld();
+  sim::TriangleMesh mesh = world.mesh;
+  mesh.transform(map_T_world);
+  if (mesh.empty()) throw std::invalid_argument("evaluateRun: the world has no geometry");
+  sim::WorkerPool pool(c.threads);
+
+  // Accuracy: distance of every point to the nearest surface.
+  const TriangleGrid tgrid(mesh, 0.25, c.outlier_distance);
+  r.points = in.cloud.size();
+  std::vector<double> dist(in.cloud.size());
+  pool.parallelFor(in.cloud.size(), 4096, [&](size_t b, size_t e) {
+    for (size_t k = b; k < e; ++k) dist[k] = tgrid.distance(in.cloud[k].cast<double>());
+  });
+  std::vector<double> inliers;
+  inliers.reserve(dist.size());
+  double sum = 0;
+  for (double d : dist) {
+    if (d <= c.outlier_distance) inliers.push_back(d), sum += d;
+    else ++r.outliers;
+  }
+  if (!inliers.empty()) {
+    r.accuracy_mean = sum / inliers.size();
+    r.accuracy_p95 = quantile(inliers, 0.95);
+    r.accuracy_median = quantile(inliers, 0.5);
+  }
+  if (r.points && r.outliers > 0.01 * r.points)
+    r.notes.push_back(std::to_string(r.outliers) + " points (" + num(100.0 * r.outliers / r.points, 3) +
+                      " %) farther than " + num(c.outlier_distance, 3) + " m from every surface (not in the accuracy)");
+
+  // The reachable free space (truth) and the viewpoints on it.
+  sim::RasterOptions ro;
+  ro.resolution = 0.05;
+  ro.z_max = c.raster_z_max;
+  const sim::OccupancyGrid sg = sim::rasteriseWorld(world, map_T_world, ro);
+  OccupancyGrid2D truth(sg.width, sg.height, sg.resolution, Pose2(sg.origin.x(), sg.origin.y(), 0));
+  truth.data = sg.data;
+  const GridAnalysis ga(truth, c.robot_radius);
+  Cell sc;
+  std::vector<uint8_t> reach;
+  if (ga.cellOf({0, 0}, &sc) || ga.nearestFitting({0, 0}, 0.5, &sc)) reach = ga.reachable(sc);
+  if (reach.empty()) {
+    if (!ga.nearestFitting({0, 0}, 0.5, &sc)) {
+      r.notes.push_back("the footprint does not fit at the start pose: no reachable free space, nothing observable");
+    } else {
+      reach = ga.reachable(sc);
+    }
+  }
+  std::vector<uint8_t> reach_free;
+  if (!reach.empty()) {
+    std::vector<Cell> seeds;
+    for (int j = 0; j < ga.height(); ++j)
+      for (int i = 0; i < ga.width(); ++i)
+        if (reach[ga.idx(i, j)]) seeds.emplace_back(i, j);
+    const std::vector<float> gd = ga.geodesic(seeds, [&](int i, int j) { return ga.isFree(i, j); });
+    reach_free.assign(gd.size(), 0);
+    size_t n = 0;
+    for (size_t k = 0; k < gd.size(); ++k) n += (reach_free[k] = gd[k] <= c.robot_radius + ga.resolution());
+    r.reachable_free_area = n * ga.resolution() * ga.resolution();
+    if (in.has_map) {
+      size_t known = 0;
+      for (int j = 0; j < ga.height(); ++j)
+        for (int i = 0; i < ga.width(); ++i) {
+          if (!reach_free[ga.idx(i, j)]) continue;
+          int mi, mj;
+          if (!in.map.cellOf(ga.center(Cell(i, j)), &mi, &mj)) continue;
+          const int v = in.map.at(mi, mj);
+          known += v >= 0 && v <= 25;
+        }
+      r.explored_share = n ? double(known) / n : NAN;
+    }
+  }
+  // Viewpoints: one reachable cell per viewpoint_spacing square.
+  const int vf = std::max(1, static_cast<int>(std::lround(c.viewpoint_spacing / ga.resolution())));
+  const int vw = (ga.width() + vf - 1) / vf, vh = (ga.height() + vf - 1) / vf;
+  std::vector<int> vp_of(static_cast<size_t>(vw) * vh, -1);
+  std::vector<Vec3> viewpoints;
+  if (!reach.empty())
+    for (int J = 0; J < vh; ++J)
+      for (int I = 0; I < vw; ++I) {
+        double best = 1e300;
+        Cell bc(-1, -1);
+        for (int j = J * vf; j < std::min(ga.height(), (J + 1) * vf); ++j)
+          for (int i = I * vf; i < std::min(ga.width(), (I + 1) * vf); ++i) {
+            if (!reach[ga.idx(i, j)]) continue;
+            const double d = std::hypot(i - (I + 0.5) * vf, j - (J + 0.5) * vf);
+            if (d < best) best = d, bc = Cell(i, j);
+          }
+        if (bc.x() < 0) continue;
+        const Eigen::Vector2d p = ga.center(bc);
+        vp_of[static_cast<size_t>(J) * vw + I] = static_cast<int>(viewpoints.size());
+        viewpoints.emplace_back(p.x(), p.y(), c.lidar_height);
+      }
+
+  // Surface samples.
+  std::vector<Sample> samples;
+  for (size_t t = 0; t < mesh.size(); ++t) {
+    const auto& tri = mesh.triangles[t];
+    const Vec3 a = mesh.vertices[tri[0]].cast<double>(), b = mesh.vertices[tri[1]].cast<double>(),
+               cc = mesh.vertices[tri[2]].cast<double>();
+    const double area = 0.5 * (b - a).cross(cc - a).norm();
+    if (area < 1e-9) continue;
+    const Vec3 nrm = (b - a).cross(cc - a).normalized();
+    const double lmax = std::max({(b - a).norm(), (cc - a).norm(), (cc - b).norm()});
+    const int n = std::max(1, static_cast<int>(std::ceil(lmax / c.sample_spacing)));
+    std::vector<Vec3> pts;
+    for (int i = 0; i < n; ++i)
+      for (int j = 0; i + j < n; ++j) {
+        // Centroids of the sub-triangles of the n x n subdivision (upright ones).
+        const double u = (i + 1.0 / 3) / n, v = (j + 1.0 / 3) / n;
+        pts.push_back(a + u * (b - a) + v * (cc - a));
+        if (i + j + 1 < n) pts.push_back(a + ((i + 2.0 / 3) / n) * (b - a) + ((j + 2.0 / 3) / n) * (cc - a));
+      }
+    for (const Vec3& p : pts) samples.push_back({p, nrm, area / pts.size(), mesh.labels[t]});
+  }
+  // Observable and covered, per sample.
+  const sim::RayCaster caster(mesh);
+  const PointHash hash(in.cloud, std::max(c.completeness_distance, 0.01));
+  const double cos_max = std::cos(c.max_incidence_deg * M_PI / 180.0);
+  const int ring_max = static_cast<int>(std::ceil(c.lidar_range / (vf * ga.resolution()))) + 1;
+  std::vector<uint8_t> observable(samples.size(), 0), covered(samples.size(), 0);
+  pool.parallelFor(samples.size(), 256, [&](size_t b, size_t e) {
+    for (size_t k = b; k < e; ++k) {
+      const Sample& s = samples[k];
+      Cell cell;
+      int I, J;
+      {
+        // Coarse viewpoint cell of the sample (may lie outside the grid).
+        const double gx = (s.p.x() - truth.origin.x) / ga.resolution(), gy = (s.p.y() - truth.origin.y) / ga.resolution();
+        I = static_cast<int>(std::floor(gx / vf));
+        J = static_cast<int>(std::floor(gy / vf));
+      }
+      (void)cell;
+      int tests = 0;
+      bool vis = false;
+      for (int ring = 0; ring <= ring_max && !vis && tests < c.max_view_tests; ++ring)
+        for (int dj = -ring; dj <= ring && !vis && tests < c.max_view_tests; ++dj)
+          for (int di = -ring; di <= ring && !vis && tests < c.max_view_tests; ++di) {
+            if (std::max(std::abs(di), std::abs(dj)) != ring) continue;
+            const int ii = I + di, jj = J + dj;
+            if (ii < 0 || jj < 0 || ii >= vw || jj >= vh) continue;
+            const int v = vp_of[static_cast<size_t>(jj) * vw + ii];
+            if (v < 0) continue;
+            const Vec3 d = s.p - viewpoints[v];
+            const double dn = d.norm();
+            if (dn > c.lidar_range || dn < c.lidar_min_range) continue;
+            if (std::abs(d.dot(s.n)) / dn < cos_max) continue;
+            ++tests;
+            sim::Ray ray;
+            ray.origin = viewpoints[v].cast<float>();
+            ray.direction = (d / dn).cast<float>();
+            ray.t_max = static_cast<float>(dn - 0.01);
+            if (!caster.cast(ray).hit()) vis = true;
+          }
+      observable[k] = vis;
+      if (vis) covered[k] = hash.anyWithin(s.p, c.completeness_distance);
+    }
+  });
+  for (size_t k = 0; k < samples.size(); ++k) {
+    if (!observable[k]) continue;
+    SurfaceScore* sc2 = &r.obstacle;
+    switch (samples[k].label) {
+      case sim::Surface::Floor: sc2 = &r.floor; break;
+      case sim::Surface::Ceiling: sc2 = &r.ceiling; break;
+      case sim::Surface::Wall: sc2 = &r.wall; break;
+      default: sc2 = &r.obstacle; break;
+    }
+    sc2->observable_area += samples[k].area;
+    r.total.observable_area += samples[k].area;
+    if (covered[k]) sc2->covered_area += samples[k].area, r.total.covered_area += samples[k].area;
+  }
+  r.completeness = r.total.completeness();
+
+  // Measurement lines.
+  auto castTruth = [&](const Vec3& o, const Vec3& dir, double* t, Vec3* n_hit, sim::Surface* label) {
+    sim::Ray ray;
+    ray.origin = o.cast<float>();
+    ray.direction = dir.cast<float>();
+    const sim::RayHit h = caster.cast(ray);
+    if (!h.hit()) return false;
+    *t = h.t;
+    *n_hit = caster.normal(h.triangle).cast<double>();
+    *label = caster.label(h.triangle);
+    return true;
+  };
+  if (!in.lines.empty()) {
+    for (MeasurementLine l : in.lines) {
+      if (!(l.truth > 0)) {
+        const Vec3 mid = 0.5 * (l.from + l.to), dir = (l.to - l.from).normalized();
+        double t1, t2;
+        Vec3 n1, n2;
+        sim::Surface s1, s2;
+        if (castTruth(mid, dir, &t1, &n1, &s1) && castTruth(mid, -dir, &t2, &n2, &s2)) {
+          l.from = mid - t2 * dir;
+          l.to = mid + t1 * dir;
+          l.truth = t1 + t2;
+        } else {
+          l.note = "no surface at an end of the line in the world";
+          r.lines.push_back(l);
+          continue;
+        }
+      }
+      measure(l, in.cloud, c);
+      r.lines.push_back(l);
+    }
+  } else if (!viewpoints.empty()) {
+    const Vec3 axes[2] = {map_T_world.linear() * Vec3::UnitX(), map_T_world.linear() * Vec3::UnitY()};
+    std::map<std::tuple<int, long, long>, MeasurementLine> unique;
+    const double cos10 = std::cos(10 * M_PI / 180);
+    for (size_t v = 0; v < viewpoints.size(); v += 2)
+      for (int ax = 0; ax < 2; ++ax) {
+        const Vec3 mid(viewpoints[v].x(), viewpoints[v].y(), c.line_height), dir = axes[ax];
+        double t1, t2;
+        Vec3 n1, n2;
+        sim::Surface s1, s2;
+        if (!castTruth(mid, dir, &t1, &n1, &s1) || !castTruth(mid, -dir, &t2, &n2, &s2)) continue;
+        if (s1 != sim::Surface::Wall || s2 != sim::Surface::Wall) continue;
+        if (std::abs(n1.dot(dir)) < cos10 || std::abs(n2.dot(dir)) < cos10) continue;
+        if (t1 + t2 < c.line_min_length) continue;
+        const Vec3 a = mid - t2 * dir, b = mid + t1 * dir;
+        const auto key = std::make_tuple(ax, std::lround(a.dot(dir) / 0.05), std::lround(b.dot(dir) / 0.05));
+        if (unique.count(key)) continue;
+        MeasurementLine l;
+        l.from = a;
+        l.to = b;
+        l.truth = t1 + t2;
+        unique[key] = l;
+      }
+    std::vector<MeasurementLine> all;
+    for (auto& kv : unique) all.push_back(kv.second);
+    std::sort(all.begin(), all.end(), [](const MeasurementLine& x, const MeasurementLine& y) { return x.truth < y.truth; });
+    // Spread over the lengths when there are more than max_lines.
+    std::vector<MeasurementLine> pick;
+    if (static_cast<int>(all.size()) <= c.max_lines) pick = all;
+    else
+      for (int k = 0; k < c.max_lines; ++k) pick.push_back(all[k * (all.size() - 1) / (c.max_lines - 1)]);
+    for (size_t k = 0; k < pick.size(); ++k) {
+      MeasurementLine& l = pick[k];
+      std::ostringstream name;
+      name.setf(std::ios::fixed);
+      name.precision(2);
+      name << "auto" << k + 1 << " (" << l.from.x() << ", " << l.from.y() << ") -> (" << l.to.x() << ", " << l.to.y() << ")";
+      l.name = name.str();
+      measure(l, in.cloud, c);
+      r.lines.push_back(l);
+    }
+  }
+  for (const auto& l : r.lines)
+    if (std::isfinite(l.error_pct))
+      r.measurement_err_pct_max = std::isfinite(r.measurement_err_pct_max) ? std::max(r.measurement_err_pct_max, l.error_pct)
+                                                                           : l.error_pct;
+
+  // Trajectories.
+  r.path_length = pathLength(in.trajectory);
+  r.truth_path_length = pathLength(in.truth);
+  const auto& span = in.trajectory.empty() ? in.truth : in.trajectory;
+  if (span.size() >= 2) r.mission_time = span.back().t - span.front().t;
+  if (!in.trajectory.empty() && !in.truth.empty()) {
+    double se = 0;
+    size_t n = 0, j = 0;
+    for (const auto& s : in.trajectory) {
+      while (j + 1 < in.truth.size() && std::abs(in.truth[j + 1].t - s.t) <= std::abs(in.truth[j].t - s.t)) ++j;
+      if (std::abs(in.truth[j].t - s.t) > 0.05) continue;
+      se += (in.truth[j].p - s.p).head<2>().squaredNorm();
+      ++n;
+    }
+    if (n) r.ate_rmse = std::sqrt(se / n);
+    else r.notes.push_back("trajectory and truth share no time stamps (within 50 ms): no trajectory error");
+  }
+  r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
+  return r;
+}
+
+std::string EvaluationResult::toJson() const {
+  std::ostringstream s;
+  auto surf = [&](const char* name, const SurfaceScore& x) {
+    s << "\"" << name << "\": {\"observable_m2\": " << num(x.observable_area) << ", \"covered_m2\": "
+      << num(x.covered_area) << ", \"completeness_pct\": " << num(100 * x.completeness()) << "}";
+  };
+  s << "{\"points\": " << points << ", \"outliers\": " << outliers << ", \"accuracy_median_mm\": "
+    << num(1000 * accuracy_median) << ", \"accuracy_p95_mm\": " << num(1000 * accuracy_p95)
+    << ", \"accuracy_mean_mm\": " << num(1000 * accuracy_mean) << ", \"completeness_pct\": " << num(100 * completeness)
+    << ", \"surfaces\": {";
+  surf("wall", wall);
+  s << ", ";
+  surf("floor", floor);
+  s << ", ";
+  surf("ceiling", ceiling);
+  s << ", ";
+  surf("obstacle", obstacle);
+  s << "}, \"measurements\": [";
+  for (size_t k = 0; k < lines.size(); ++k) {
+    const auto& l = lines[k];
+    s << (k ? ", " : "") << "{\"name\": " << quoted(l.name) << ", \"from\": [" << num(l.from.x()) << ", "
+      << num(l.from.y()) << ", " << num(l.from.z()) << "], \"to\": [" << num(l.to.x()) << ", " << num(l.to.y())
+      << ", " << num(l.to.z()) << "], \"truth_m\": " << num(l.truth, 8) << ", \"measured_m\": " << num(l.measured, 8)
+      << ", \"error_mm\": " << num(1000 * l.error) << ", \"error_pct\": " << num(l.error_pct) << ", \"points\": ["
+      << l.points_from << ", " << l.points_to << "]" << (l.note.empty() ? "" : ", \"note\": " + quoted(l.note)) << "}";
+  }
+  s << "], \"measurement_err_pct_max\": " << num(measurement_err_pct_max) << ", \"reachable_free_m2\": "
+    << num(reachable_free_area) << ", \"explored_free_pct\": " << num(100 * explored_share)
+    << ", \"path_length_m\": " << num(path_length) << ", \"truth_path_length_m\": " << num(truth_path_length)
+    << ", \"ate_rmse_m\": " << num(ate_rmse) << ", \"mission_time_s\": " << num(mission_time)
+    << ", \"evaluation_s\": " << num(seconds, 4) << ", \"notes\": [";
+  for (size_t k = 0; k < notes.size(); ++k) s << (k ? ", " : "") << quoted(notes[k]);
+  s << "]}";
+  return s.str();
+}
+
+std::string EvaluationResult::table() const {
+  std::ostringstream s;
+  s.setf(std::ios::fixed);
+  auto pct = [](double v) {
+    std::ostringstream o;
+    o.setf(std::ios::fixed);
+    o.precision(2);
+    if (std::isfinite(v)) o << 100 * v << " %";
+    else o << "-";
+    return o.str();
+  };
+  s.precision(2);
+  s << "points                 " << points << " (" << outliers << " outliers)\n";
+  s << "accuracy median / p95  " << 1000 * accuracy_median << " / " << 1000 * accuracy_p95 << " mm\n";
+  s << "completeness           " << pct(completeness) << "  (wall " << pct(wall.completeness()) << ", floor "
+    << pct(floor.completeness()) << ", ceiling " << pct(ceiling.completeness()) << ", obstacles "
+    << pct(obstacle.completeness()) << "; observable " << total.observable_area << " m^2)\n";
+  s << "explored free area     " << pct(explored_share) << " of " << reachable_free_area << " m^2\n";
+  s << "path length            " << path_length << " m (truth " << truth_path_length << " m), ATE " << ate_rmse
+    << " m, mission time " << mission_time << " s\n";
+  s << "measurements:\n";
+  s.precision(4);
+  for (const auto& l : lines)
+    s << "  " << std::left << std::setw(40) << l.name << std::right << " truth " << l.truth << " m, measured "
+      << l.measured << " m, error " << std::setprecision(3) << l.error_pct << " %" << std::setprecision(4)
+      << (l.note.empty() ? "" : "  (" + l.note + ")") << "\n";
+  for (const auto& n : notes) s << "note: " << n << "\n";
+  return s.str();
+}
+
+// --- readers -------------------------------------------------------------------------
+
+namespace {
+
+struct Prop {
+  std::string name, type;
+  int size = 0;
+};
+int typeSize(const std::string& t) {
+  if (t == "char" || t == "uchar" || t == "int8" || t == "uint8") return 1;
+  if (t == "short" || t == "ushort" || t == "int16" || t == "uint16") return 2;
+  if (t == "int" || t == "uint" || t == "float" || t == "int32" || t == "uint32" || t == "float32") return 4;
+  if (t == "double" || t == "float64") return 8;
+  return 0;
+}
+double readScalar(const char* p, const std::string& t, bool swap) {
+  char b[8];
+  const int n = typeSize(t);
+  std::memcpy(b, p, n);
+  if (swap) std::reverse(b, b + n);
+  if (t == "float" || t == "float32") { float v; std::memcpy(&v, b, 4); return v; }
+  if (t == "double" || t == "float64") { double v; std::memcpy(&v, b, 8); return v; }
+  if (t == "char" || t == "int8") return static_cast<int8_t>(b[0]);
+  if (t == "uchar" || t == "uint8") return static_cast<uint8_t>(b[0]);
+  if (t == "short" || t == "int16") { int16_t v; std::memcpy(&v, b, 2); return v; }
+  if (t == "ushort" || t == "uint16") { uint16_t v; std::memcpy(&v, b, 2); return v; }
+  if (t == "int" || t == "int32") { int32_t v; std::memcpy(&v, b, 4); return v; }
+  uint32_t v;
+  std::memcpy(&v, b, 4);
+  return v;
+}
+
+}  // namespace
+
+std::vector<Eigen::Vector3f> readCloudPly(const std::string& path) {
+  const std::string data = readFile(path, "PLY cloud");
+  size_t pos = 0;
+  auto line = [&]() {
+    const size_t e = data.find('\n', pos);
+    if (e == std::string::npos) throw std::runtime_error(path + ": PLY header without end_header");
+    std::string l = data.substr(pos, e - pos);
+    pos = e + 1;
+    if (!l.empty() && l.back() == '\r') l.pop_back();
+    return l;
+  };
+  if (line() != "ply") throw std::runtime_error(path + ": not a PLY file (no 'ply' magic)");
+  std::string format;
+  size_t count = 0;
+  std::vector<Prop> props;
+  bool in_vertex = false, vertex_first = true, seen_vertex = false;
+  for (std::string l = line(); l != "end_header"; l = line()) {
+    std::istringstream s(l);
+    std::string w;
+    s >> w;
+    if (w == "format") s >> format;
+    else if (w == "element") {
+      std::string name;
+      size_t n;
+      s >> name >> n;
+      in_vertex = name == "vertex";
+      if (in_vertex) count = n, seen_vertex = true;
+      else if (!seen_vertex) vertex_first = false;
+    } else if (w == "property" && in_vertex) {
+      Prop p;
+      s >> p.type;
+      if (p.type == "list") throw std::runtime_error(path + ": list properties on vertices are not supported");
+      s >> p.name;
+      p.size = typeSize(p.type);
+      if (!p.size) throw std::runtime_error(path + ": unknown PLY type '" + p.type + "'");
+      props.push_back(p);
+    }
+  }
+  if (!seen_vertex) throw std::runtime_error(path + ": no vertex element");
+  if (!vertex_first) throw std::runtime_error(path + ": the vertex element must come first");
+  int ix = -1, iy = -1, iz = -1;
+  for (size_t k = 0; k < props.size(); ++k) {
+    if (props[k].name == "x") ix = static_cast<int>(k);
+    if (props[k].name == "y") iy = static_cast<int>(k);
+    if (props[k].name == "z") iz = static_cast<int>(k);
+  }
+  if (ix < 0 || iy < 0 || iz < 0) throw std::runtime_error(path + ": vertex property x, y or z missing");
+  std::vector<Eigen::Vector3f> out(count);
+  if (format == "ascii") {
+    std::istringstream s(data.substr(pos));
+    std::vector<double> v(props.size());
+    for (size_t k = 0; k < count; ++k) {
+      for (auto& x : v)
+        if (!(s >> x)) throw std::runtime_error(path + ": truncated ASCII data at vertex " + std::to_string(k));
+      out[k] = Eigen::Vector3f(v[ix], v[iy], v[iz]);
+    }
+    return out;
+  }
+  const bool little = format == "binary_little_endian";
+  if (!little && format != "binary_big_endian") throw std::runtime_error(path + ": unknown PLY format '" + format + "'");
+  size_t stride = 0;
+  std::vector<size_t> off;
+  for (const auto& p : props) off.push_back(stride), stride += p.size;
+  if (data.size() - pos < count * stride)
+    throw std::runtime_error(path + ": truncated: " + std::to_string(count) + " vertices need " +
+                             std::to_string(count * stride) + " bytes, " + std::to_string(data.size() - pos) + " left");
+  const bool swap = !little;  // this machine is little-endian
+  const char* base = data.data() + pos;
+  for (size_t k = 0; k < count; ++k) {
+    const char* p = base + k * stride;
+    out[k] = Eigen::Vector3f(readScalar(p + off[ix], props[ix].type, swap), readScalar(p + off[iy], props[iy].type, swap),
+                             readScalar(p + off[iz], props[iz].type, swap));
+  }
+  return out;
+}
+
+std::vector<Eigen::Vector3f> readCloudPcd(const std::string& path) {
+  const std::string data = readFile(path, "PCD cloud");
+  size_t pos = 0;
+  std::vector<std::string> fields, types;
+  std::vector<int> sizes, counts;
+  size_t points = 0;
+  std::string mode;
+  while (mode.empty()) {
+    const size_t e = data.find('\n', pos);
+    if (e == std::string::npos) throw std::runtime_error(path + ": PCD header without DATA");
+    std::istringstream s(data.substr(pos, e - pos));
+    pos = e + 1;
+    std::string key, v;
+    s >> key;
+    if (key.empty() || key[0] == '#') continue;
+    if (key == "FIELDS") while (s >> v) fields.push_back(v);
+    else if (key == "SIZE") while (s >> v) sizes.push_back(std::stoi(v));
+    else if (key == "TYPE") while (s >> v) types.push_back(v);
+    else if (key == "COUNT") while (s >> v) counts.push_back(std::stoi(v));
+    else if (key == "POINTS") s >> points;
+    else if (key == "DATA") s >> mode;
+  }
+  if (counts.empty()) counts.assign(fields.size(), 1);
+  if (sizes.size() != fields.size() || types.size() != fields.size() || counts.size() != fields.size())
+    throw std::runtime_error(path + ": FIELDS, SIZE, TYPE and COUNT differ in length");
+  int ix = -1, iy = -1, iz = -1;
+  for (size_t k = 0; k < fields.size(); ++k) {
+    if (fields[k] == "x") ix = static_cast<int>(k);
+    if (fields[k] == "y") iy = static_cast<int>(k);
+    if (fields[k] == "z") iz = static_cast<int>(k);
+  }
+  if (ix < 0 || iy < 0 || iz < 0) throw std::runtime_error(path + ": field x, y or z missing");
+  std::vector<Eigen::Vector3f> out(points);
+  if (mode == "ascii") {
+    std::istringstream s(data.substr(pos));
+    size_t nv = 0;
+    for (int c : counts) nv += c;
+    std::vector<double> v(nv);
+    std::vector<size_t> first(fields.size());
+    for (size_t k = 0, o = 0; k < fields.size(); o += counts[k], ++k) first[k] = o;
+    for (size_t k = 0; k < points; ++k) {
+      for (auto& x : v)
+        if (!(s >> x)) throw std::runtime_error(path + ": truncated ASCII data at point " + std::to_string(k));
+      out[k] = Eigen::Vector3f(v[first[ix]], v[first[iy]], v[first[iz]]);
+    }
+    return out;
+  }
+  if (mode != "binary") throw std::runtime_error(path + ": DATA " + mode + " is not supported (use ascii or binary, or cloud.ply)");
+  size_t stride = 0;
+  std::vector<size_t> off;
+  for (size_t k = 0; k < fields.size(); ++k) off.push_back(stride), stride += sizes[k] * counts[k];
+  if (data.size() - pos < points * stride) throw std::runtime_error(path + ": truncated binary data");
+  auto type = [&](int k) {
+    const char t = types[k][0];
+    const int sz = sizes[k];
+    if (t == 'F') return std::string(sz == 8 ? "double" : "float");
+    if (t == 'U') return std::string(sz == 1 ? "uchar" : sz == 2 ? "ushort" : "uint");
+    return std::string(sz == 1 ? "char" : sz == 2 ? "short" : "int");
+  };
+  const std::string tx = type(ix), ty = type(iy), tz = type(iz);
+  for (size_t k = 0; k < points; ++k) {
+    const char* p = data.data() + pos + k * stride;
+    out[k] = Eigen::Vector3f(readScalar(p + off[ix], tx, false), readScalar(p + off[iy], ty, false),
+                             readScalar(p + off[iz], tz, false));
+  }
+  return out;
+}
+
+std::vector<TrajectorySample> readTum(const std::string& path) {
+  std::istringstream s(readFile(path, "TUM trajectory"));
+  std::vector<TrajectorySample> out;
+  std::string line;
+  int n = 0;
+  while (std::getline(s, line)) {
+    ++n;
+    if (line.empty() || line[0] == '#') continue;
+    std::istringstream l(line);
+    double v[8];
+    for (double& x : v)
+      if (!(l >> x)) throw std::runtime_error(path + ":" + std::to_string(n) + ": expected 't x y z qx qy qz qw'");
+    TrajectorySample t;
+    t.t = v[0];
+    t.p = Vec3(v[1], v[2], v[3]);
+    if (!out.empty() && t.t < out.back().t)
+      throw std::runtime_error(path + ":" + std::to_string(n) + ": time goes backwards");
+    out.push_back(t);
+  }
+  return out;
+}
+
+std::vector<MeasurementLine> readMeasurementLines(const std::string& path, const sim::World& world) {
+  const YamlReader r = YamlReader::load(path, "measurement lines file");
+  r.checkKeys(r.root(), "", {"lines"});
+  const YAML::Node list = r.root()["lines"];
+  if (!list || !list.IsSequence()) r.fail(r.root(), "lines", "expected a list");
+  const Eigen::Isometry3d map_T_world = world.mapFromWorld();
+  std::vector<MeasurementLine> out;
+  for (size_t k = 0; k < list.size(); ++k) {
+    const YAML::Node n = list[k];
+    const std::string entry = "lines[" + std::to_string(k) + "]";
+    r.checkKeys(n, entry, {"name", "from", "to", "truth"});
+    if (!n["from"] || !n["to"]) r.fail(n, entry, "needs 'from' and 'to'");
+    MeasurementLine l;
+    l.name = n["name"] ? r.string(n["name"], entry + ".name") : entry;
+    l.from = map_T_world * r.vector3(n["from"], entry + ".from");
+    l.to = map_T_world * r.vector3(n["to"], entry + ".to");
+    if ((l.to - l.from).norm() < 1e-3) r.fail(n, entry, "from and to are the same point");
+    if (n["truth"]) {
+      l.truth = r.number(n["truth"], entry + ".truth");
+      if (!(l.truth > 0)) r.fail(n["truth"], entry + ".truth", "must be > 0");
+      // The truth ends: along the line, centred on its midpoint.
+      const Vec3 mid = 0.5 * (l.from + l.to), d = (l.to - l.from).normalized();
+      l.from = mid - 0.5 * l.truth * d;
+      l.to = mid + 0.5 * l.truth * d;
+    }
+    out.push_back(l);
+  }
+  return out;
+}
+
+}  // namespace mission
+}  // namespace robobim
