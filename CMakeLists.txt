@@ -66,6 +66,7 @@ add_subdirectory(src/deskew)
 add_subdirectory(src/planning)
 add_subdirectory(src/odometry)
 add_subdirectory(src/calibration)
+add_subdirectory(src/slam)
 
 # Foundation tests (robot description, package metadata).
 if(CATKIN_ENABLE_TESTING)

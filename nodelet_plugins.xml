@@ -100,4 +100,12 @@
         (launch/calibration_drive.launch, docs/calibration.md).</description>
     </class>
   </library>
+  <library path="lib/librobobim_slam_nodelet">
+    <class name="robobim/Slam" type="robobim::slam::SlamNodelet"
+           base_class_type="nodelet::Nodelet">
+      <description>2D pose-graph SLAM on /nav_scan with /wheel_odom (+ /imu/data): TF map -> odom,
+        /map (whole floor), /map_local, /slam/loop_closure, graph markers, diagnostics;
+        ~save_map, ~save_state, ~load_state, localisation-only mode (docs/slam.md).</description>
+    </class>
+  </library>
 </class_libraries>

@@ -5,3 +5,4 @@ samples_per_revolution: 3200
 min_range: 0.05            # [m]
 max_range: 30.0            # [m]
 range_noise_sigma: 0.02    # [m]
+dropout_probability: 0.0   # lost returns (the SLAM benchmark uses 0.02: SimConfig::nav_dropout)

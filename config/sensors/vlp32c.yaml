@@ -9,6 +9,7 @@ rpm: 600                       # [rev/min] 300..1200
 max_range: 200.0               # [m]
 min_range: 0.5                 # [m]
 range_noise_sigma: 0.015       # [m] (datasheet: +/-3 cm accuracy, typical)
+dropout_probability: 0.0       # lost returns (the SLAM benchmark uses 0.01: SimConfig::vlp_dropout)
 timing: velodyne               # velodyne | thesis
 timing_models:
   velodyne: {cycle_us: 55.296, group_us: 2.304, lasers_per_group: 2}

@@ -180,5 +180,17 @@ ros::Time fromSec(double s) {
   return ros::Time(s);
 }
 
+Eigen::Vector3d toEigen(const geometry_msgs::Vector3& v) { return Eigen::Vector3d(v.x, v.y, v.z); }
+
+geometry_msgs::Pose2D toPose2DMsg(const Pose2& pose) {
+  geometry_msgs::Pose2D m;
+  m.x = pose.x;
+  m.y = pose.y;
+  m.theta = pose.yaw;
+  return m;
+}
+
+Pose2 toPose2(const geometry_msgs::Pose2D& pose) { return Pose2(pose.x, pose.y, pose.theta); }
+
 }  // namespace ros_adapter
 }  // namespace robobim

@@ -85,6 +85,9 @@ Vlp32Config Vlp32Config::parse(const std::string& text, const std::string& sourc
   c.min_range = num(source, y, "min_range", true, 0);
   c.max_range = num(source, y, "max_range", true, 0);
   c.range_noise_sigma = num(source, y, "range_noise_sigma", true, 0);
+  c.dropout_probability = num(source, y, "dropout_probability", false, 0.0);
+  if (c.dropout_probability < 0 || c.dropout_probability >= 1)
+    throw std::runtime_error(source + ": dropout_probability must be in [0, 1)");
   if (!(c.max_range > c.min_range) || c.min_range < 0 || c.range_noise_sigma < 0)
     throw std::runtime_error(source + ": need 0 <= min_range < max_range, range_noise_sigma >= 0");
   c.timing = timing_override.empty() ? (y["timing"] ? y["timing"].as<std::string>() : "velodyne")
@@ -134,6 +137,9 @@ NavLidarConfig NavLidarConfig::parse(const std::string& text, const std::string&
   c.min_range = num(source, y, "min_range", true, 0);
   c.max_range = num(source, y, "max_range", true, 0);
   c.range_noise_sigma = num(source, y, "range_noise_sigma", true, 0);
+  c.dropout_probability = num(source, y, "dropout_probability", false, 0.0);
+  if (c.dropout_probability < 0 || c.dropout_probability >= 1)
+    throw std::runtime_error(source + ": dropout_probability must be in [0, 1)");
   if (c.scan_rate <= 0 || c.samples_per_revolution < 3 || !(c.max_range > c.min_range) ||
       c.range_noise_sigma < 0)
     throw std::runtime_error(source + ": need scan_rate > 0, samples_per_revolution >= 3, "

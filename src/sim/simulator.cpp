@@ -55,7 +55,14 @@ inline double gaussian(uint64_t seed, uint64_t stream, uint64_t index) {
   const double r = std::sqrt(-2.0 * std::log(u1));
   return (index & 1) ? r * std::sin(2.0 * M_PI * u2) : r * std::cos(2.0 * M_PI * u2);
 }
-enum NoiseStream : uint64_t { kStreamVelodyne = 1, kStreamNav = 2, kStreamImu = 3, kStreamWheel = 4 };
+// Uniform in [0, 1) from the same counter-based generator.
+inline double uniform01(uint64_t seed, uint64_t stream, uint64_t index) {
+  return static_cast<double>(splitmix64(seed ^ splitmix64(stream * 0x632BE59BD9B4E019ull + index)) >> 11) *
+         (1.0 / 9007199254740992.0);
+}
+enum NoiseStream : uint64_t {
+  kStreamVelodyne = 1, kStreamNav = 2, kStreamImu = 3, kStreamWheel = 4, kStreamVelodyneDrop = 5, kStreamNavDrop = 6
+};
 
 // Lambertian-looking return strength by surface (documented in docs/sim.md).
 inline float reflectivity(Surface s) {
@@ -361,6 +368,9 @@ struct Simulator::Impl {
         double range = h.t;
         if (cfg.noise && vlp.range_noise_sigma > 0)
           range += vlp.range_noise_sigma * gaussian(cfg.seed, kStreamVelodyne, f.index);
+        if (cfg.noise && vlp.dropout_probability > 0 &&
+            uniform01(cfg.seed, kStreamVelodyneDrop, f.index) < vlp.dropout_probability)
+          continue;
         const Eigen::Vector3f p = static_cast<float>(range) * d;
         const float cos_inc = std::abs(normals[h.triangle].dot(r.direction));
         VelodynePoint& vp = firing_points[i];
@@ -442,6 +452,9 @@ struct Simulator::Impl {
         double range = h.t;
         if (cfg.noise && nav.range_noise_sigma > 0)
           range += nav.range_noise_sigma * gaussian(cfg.seed, kStreamNav, nav_next * n + i);
+        if (cfg.noise && nav.dropout_probability > 0 &&
+            uniform01(cfg.seed, kStreamNavDrop, nav_next * n + i) < nav.dropout_probability)
+          continue;
         if (range < nav.min_range || range > nav.max_range) continue;
         scan.ranges[i] = static_cast<float>(range);
         scan.intensities[i] = std::round(255.f * reflectivity(caster->label(h.triangle)) *
@@ -473,6 +486,10 @@ Simulator::Simulator(const SimConfig& config) : impl_(new Impl) {
     if (!m.truth.hasLink(*link)) throw std::runtime_error("simulator: the URDF has no link '" + *link + "'");
   m.vlp = Vlp32Config::load(m.cfg.vlp32c_yaml, m.cfg.vlp_timing, m.cfg.vlp_rpm);
   m.nav = NavLidarConfig::load(m.cfg.nav_lidar_yaml);
+  if (m.cfg.nav_dropout >= 0) m.nav.dropout_probability = m.cfg.nav_dropout;
+  if (m.cfg.vlp_dropout >= 0) m.vlp.dropout_probability = m.cfg.vlp_dropout;
+  if (m.nav.dropout_probability >= 1 || m.vlp.dropout_probability >= 1)
+    throw std::runtime_error("simulator: a LiDAR dropout probability must be < 1");
   m.imu = ImuConfig::load(m.cfg.imu_yaml);
   for (int i = 0; i < m.vlp.lasers(); ++i) {
     m.cos_vert.push_back(static_cast<float>(std::cos(m.vlp.vertical_angles[i])));

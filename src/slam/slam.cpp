@@ -95,6 +95,7 @@ struct Submap {
   int id = -1;
   Pose2 local;
   ProbabilityGrid grid;
+  SurfaceMap surfaces;
   int scans = 0;
   bool finished = false;
   std::vector<int> nodes;
@@ -202,6 +203,7 @@ struct Slam::Impl {
   bool localization = false;
   std::unique_ptr<ProbabilityGrid> loc_grid;
   std::unique_ptr<FastCorrelativeMatcher> loc_matcher;
+  std::unique_ptr<SurfaceMap> loc_surfaces;
   bool loc_lost = true;
   Pose2 loc_pose;
 
@@ -305,6 +307,7 @@ struct Slam::Impl {
     s->id = graph.addSubmap(compose(global_from_local, local));
     s->local = local;
     s->grid = ProbabilityGrid(cfg.resolution, Eigen::Vector2d::Zero(), 100);
+    s->surfaces = SurfaceMap(cfg.resolution);
     submaps.push_back(std::move(s));
     active.push_back(submaps.back()->id);
     ++st.submaps;
@@ -344,7 +347,9 @@ struct Slam::Impl {
     for (int sid : active) {
       Submap& s = *submaps[sid];
       const Pose2 in_sub = relative(s.local, local);
-      s.grid.insert(transformPoints(ins, in_sub), transformPoints({laserOrigin()}, in_sub)[0], tables);
+      const PointCloud2D in_s = transformPoints(ins, in_sub);
+      s.grid.insert(in_s, transformPoints({laserOrigin()}, in_sub)[0], tables);
+      s.surfaces.insert(in_s);
       ++s.scans;
       s.nodes.push_back(n.id);
       s.last_travel = travel;
@@ -374,6 +379,21 @@ struct Slam::Impl {
     if (n.id % cfg.loop_search_every_n_nodes == 0)
       searchLoops(n, adaptiveVoxelFilter(match_pts, cfg.loop_voxel, cfg.loop_max_points));
     if (!pending.empty()) ++nodes_since_pending;
+  }
+
+  // Sub-cell refinement against a submap's surfaces; the grid result when it
+  // finds too few correspondences or moves implausibly far from it.
+  MatchResult refine(const SurfaceMap& map, const PointCloud2D& pts, const Pose2& from, const Pose2& prior) const {
+    MatchResult out;
+    out.pose = from;
+    if (!cfg.surface_refinement) return out;
+    SurfaceMatchOptions so;
+    so.translation_weight = cfg.translation_weight;
+    so.rotation_weight = cfg.rotation_weight;
+    const MatchResult r = refineToSurfaces(map, pts, from, prior, so);
+    const Pose2 d = relative(from, r.pose);
+    if (r.score < 0.3 || std::hypot(d.x, d.y) > 1.5 * cfg.resolution || std::abs(d.yaw) > 0.02) return out;
+    return r;
   }
 
   // ---- loop closure ------------------------------------------------------
@@ -428,8 +448,12 @@ struct Slam::Impl {
     mo.translation_weight = 10.0;
     mo.rotation_weight = 1.0;
     mo.max_iterations = 10;
-    const MatchResult refined = matchScan(s.grid, pts, best.pose, best.pose, mo);
+    MatchResult refined = matchScan(s.grid, pts, best.pose, best.pose, mo);
     if (refined.score < cfg.loop_min_score) return;
+    {
+      const MatchResult sr = refine(s.surfaces, pts, refined.pose, refined.pose);
+      if (sr.iterations > 0) refined.pose = sr.pose;
+    }
     ++st.loop_candidates;
     // (2) a distinct second peak nearly as good: ambiguous (symmetric corridor).
     SearchExclusion ex;
@@ -623,8 +647,9 @@ struct Slam::Impl {
     mo.translation_weight = cfg.translation_weight;
     mo.rotation_weight = cfg.rotation_weight;
     mo.max_iterations = cfg.match_max_iterations;
-    const MatchResult m = matchScan(*loc_grid, pts, pred, pred, mo);
+    MatchResult m = matchScan(*loc_grid, pts, pred, pred, mo);
     r.match_score = m.score;
+    if (m.score >= cfg.localization_min_score) m.pose = refine(*loc_surfaces, pts, m.pose, pred).pose;
     if (!loc_lost && m.score >= cfg.localization_min_score) {
       loc_pose = m.pose;
       r.localized = true;
@@ -651,16 +676,19 @@ struct Slam::Impl {
     for (size_t i = from; i < nodes.size(); ++i) items.push_back({graph.node(static_cast<int>(i)), nodes[i].points});
     return items;
   }
-  void renderInto(ProbabilityGrid& g, const std::vector<RenderItem>& items) const {
+  void renderInto(ProbabilityGrid& g, const std::vector<RenderItem>& items, SurfaceMap* surfaces = nullptr) const {
     for (const auto& it : items) {
       const PointCloud2D pts = transformPoints(toDouble(*it.points), it.pose);
       g.insert(pts, transformPoints({laserOrigin()}, it.pose)[0], tables);
+      if (surfaces) surfaces->insert(pts);
     }
   }
 
   size_t memoryBytes() const {
     size_t b = 0;
-    for (const auto& s : submaps) b += s->grid.memoryBytes() + (s->matcher ? s->matcher->memoryBytes() : 0);
+    for (const auto& s : submaps)
+      b += s->grid.memoryBytes() + s->surfaces.memoryBytes() + (s->matcher ? s->matcher->memoryBytes() : 0);
+    if (loc_surfaces) b += loc_surfaces->memoryBytes();
     for (const auto& n : nodes) b += sizeof(Node) + n.points->capacity() * sizeof(Eigen::Vector2f);
     b += graph.constraints().capacity() * sizeof(Constraint);
     if (loc_grid) b += loc_grid->memoryBytes();
@@ -687,12 +715,16 @@ Slam::~Slam() {
 
 std::string Slam::addOdometry(double stamp, const Pose2& pose) {
   std::lock_guard<std::mutex> lk(impl_->mu);
-  return impl_->prior.addOdometry(stamp, pose);
+  const std::string e = impl_->prior.addOdometry(stamp, pose);
+  if (!e.empty()) ++impl_->st.refused, impl_->st.last_refusal = e;
+  return e;
 }
 
 std::string Slam::addImu(double stamp, const Eigen::Vector3d& w) {
   std::lock_guard<std::mutex> lk(impl_->mu);
-  return impl_->prior.addImu(stamp, w);
+  const std::string e = impl_->prior.addImu(stamp, w);
+  if (!e.empty()) ++impl_->st.refused, impl_->st.last_refusal = e;
+  return e;
 }
 
 ScanResult Slam::addScan(const LaserScan2D& scan) {
@@ -758,7 +790,11 @@ ScanResult Slam::addScan(const LaserScan2D& scan) {
     }
     const MatchResult mr = matchScan(s.grid, match_pts, start, pred, mo);
     r.match_score = mr.score;
-    if (mr.score >= m.cfg.min_match_score) local = compose(s.local, mr.pose);
+    if (mr.score >= m.cfg.min_match_score) {
+      local = compose(s.local, mr.pose);
+      const MatchResult sr = m.refine(s.surfaces, match_pts, mr.pose, pred);
+      if (sr.converged || sr.iterations > 0) local = compose(s.local, sr.pose);
+    }
   } else {
     r.match_score = 1.0;  // the first scan defines the map
   }
@@ -1055,7 +1091,12 @@ void Slam::load(const std::string& path) {
   const Pose2 last_local = rd.pose("local state"), gfl = rd.pose("local state");
   const double travel = rd.num("travel"), travel_at_closure = rd.num("travel");
   if (rd.get<uint32_t>("end marker") != kEndMarker || rd.at != bytes.size()) fail("bad end marker or trailing bytes");
-  // Matchers of the finished submaps.
+  // Surfaces from the submaps' nodes (as they were inserted), matchers of the finished submaps.
+  for (auto& s : submaps) {
+    s->surfaces = SurfaceMap(impl_->cfg.resolution);
+    for (int id : s->nodes)
+      s->surfaces.insert(transformPoints(toDouble(*nodes[id].points), relative(s->local, nodes[id].local)));
+  }
   for (auto& s : submaps)
     if (s->finished) {
       s->finished = false;
@@ -1089,12 +1130,14 @@ void Slam::load(const std::string& path) {
   m.localization = false;
   m.loc_grid.reset();
   m.loc_matcher.reset();
+  m.loc_surfaces.reset();
   ++m.version;
 }
 
 void Slam::setLocalizationOnly(bool on, const Pose2& initial) {
   Impl& m = *impl_;
   std::unique_ptr<ProbabilityGrid> grid;
+  std::unique_ptr<SurfaceMap> surfaces;
   if (on) {
     std::vector<Impl::RenderItem> items;
     {
@@ -1102,13 +1145,15 @@ void Slam::setLocalizationOnly(bool on, const Pose2& initial) {
       items = m.renderItems(0);
     }
     grid = std::make_unique<ProbabilityGrid>(m.cfg.resolution, Eigen::Vector2d::Zero(), 100);
-    m.renderInto(*grid, items);
+    surfaces = std::make_unique<SurfaceMap>(m.cfg.resolution);
+    m.renderInto(*grid, items, surfaces.get());
   }
   std::lock_guard<std::mutex> lk(m.mu);
   m.localization = on;
   if (on) {
     m.loc_matcher = std::make_unique<FastCorrelativeMatcher>(*grid, m.cfg.branch_and_bound_depth);
     m.loc_grid = std::move(grid);
+    m.loc_surfaces = std::move(surfaces);
     m.loc_pose = initial;
     m.loc_lost = true;
     m.have_scan = false;
@@ -1116,6 +1161,7 @@ void Slam::setLocalizationOnly(bool on, const Pose2& initial) {
   } else {
     m.loc_grid.reset();
     m.loc_matcher.reset();
+    m.loc_surfaces.reset();
   }
 }
 

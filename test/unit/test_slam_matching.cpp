@@ -110,6 +110,40 @@ TEST(SlamCeresMatcher, ConvergesFromKnownOffsets) {
   }
 }
 
+TEST(SlamSurfaceRefinement, RemovesTheHalfCellBiasOfGridMatching) {
+  // Walls a quarter cell off the 5 cm grid: after many noisy scans their hits
+  // fill two cells each and the grid matcher sees the wall on the cell
+  // boundary, 1.25 cm from where it is; the cell means do not.
+  World2D w;
+  w.box(-3.0125, -2.5125, 6.0125, 3.5125);
+  w.box(1.0125, 1.0125, 1.4125, 1.4125);
+  w.wall(4.0125, 3.5125, 4.0125, 2.0125);
+  std::mt19937 rng(11);
+  ProbabilityGrid g(0.05, Eigen::Vector2d::Zero(), 50);
+  SurfaceMap surf(0.05);
+  const GridUpdateTables t = GridUpdateTables::make(0.55, 0.49);
+  for (int k = 0; k < 40; ++k) {
+    const Pose2 b(0.02 * k, 0.01 * k, 0.01 * k);
+    const PointCloud2D pts = transformPoints(scanPoints(makeScan(w, b, Pose2(), 0.0, 1440, 12.0, 0.02, &rng), Pose2()), b);
+    g.insert(pts, Eigen::Vector2d(b.x, b.y), t);
+    surf.insert(pts);
+  }
+  const Pose2 truth(0.5, 0.3, 0.05);
+  const PointCloud2D pts = voxelFilter(scanPoints(makeScan(w, truth, Pose2(), 0.0, 1440, 12.0, 0.02, &rng), Pose2()), 0.05);
+  CeresMatchOptions o;
+  o.translation_weight = o.rotation_weight = 0;
+  const MatchResult grid = matchScan(g, pts, truth, truth, o);
+  SurfaceMatchOptions so;
+  so.translation_weight = so.rotation_weight = 0;
+  const MatchResult fine = refineToSurfaces(surf, pts, grid.pose, grid.pose, so);
+  const double grid_err = std::hypot(grid.pose.x - truth.x, grid.pose.y - truth.y);
+  const double fine_err = std::hypot(fine.pose.x - truth.x, fine.pose.y - truth.y);
+  EXPECT_GT(grid_err, 0.005) << "the grid matcher is not biased here: the test shows nothing";
+  EXPECT_LT(fine_err, 0.003);
+  EXPECT_LT(std::abs(deg(wrapAngle(fine.pose.yaw - truth.yaw))), 0.05);
+  EXPECT_GT(fine.score, 0.8);
+}
+
 TEST(SlamCeresMatcher, PriorHoldsTheUnobservedDirectionOfACorridor) {
   World2D w;
   w.wall(-50, -1.2, 50, -1.2);

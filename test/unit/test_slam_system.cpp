@@ -347,5 +347,5 @@ TEST(SlamSystem, BadInputIsRefusedWithAMessageAndChangesNothing) {
   for (int i = 0; i < 20; ++i) some.ranges[i * 30] = std::nanf("");
   const ScanResult r = slam.addScan(some);
   EXPECT_TRUE(r.ok) << r.message;
-  EXPECT_EQ(slam.stats().refused, 6u);
+  EXPECT_EQ(slam.stats().refused, 7u);  // six scans and the odometry sample
 }

@@ -8,8 +8,10 @@
 #include "robobim/common/occupancy_grid.h"
 
 #include <geometry_msgs/Pose.h>
+#include <geometry_msgs/Pose2D.h>
 #include <geometry_msgs/Transform.h>
 #include <geometry_msgs/TransformStamped.h>
+#include <geometry_msgs/Vector3.h>
 #include <nav_msgs/OccupancyGrid.h>
 #include <nav_msgs/Odometry.h>
 #include <ros/time.h>
@@ -54,6 +56,12 @@ nav_msgs::OccupancyGrid toMsg(const OccupancyGrid2D& grid, const std::string& fr
 // non-finite seconds by returning ros::Time(0).
 inline double toSec(const ros::Time& t) { return t.toSec(); }
 ros::Time fromSec(double seconds);
+
+// A vector (e.g. sensor_msgs/Imu angular_velocity) as Eigen.
+Eigen::Vector3d toEigen(const geometry_msgs::Vector3& v);
+// Planar poses as geometry_msgs/Pose2D (yaw in theta) and back.
+geometry_msgs::Pose2D toPose2DMsg(const Pose2& pose);
+Pose2 toPose2(const geometry_msgs::Pose2D& pose);
 
 }  // namespace ros_adapter
 }  // namespace robobim

@@ -16,6 +16,7 @@ struct Vlp32Config {
   double rpm = 600;                   // 300 .. 1200
   double min_range = 0.5, max_range = 200;  // [m]
   double range_noise_sigma = 0.015;   // [m]
+  double dropout_probability = 0.0;   // a return is lost with this probability (dark, glossy, grazing)
   std::string timing = "velodyne";    // the key of timing_models in use
   double cycle = 55.296e-6;           // [s] one firing cycle (all lasers once + recharge)
   double group = 2.304e-6;            // [s] between firing groups within a cycle
@@ -46,6 +47,7 @@ struct NavLidarConfig {
   int samples_per_revolution = 3200;
   double min_range = 0.05, max_range = 30;  // [m]
   double range_noise_sigma = 0.02;   // [m]
+  double dropout_probability = 0.0;  // a return is lost with this probability
   double timeIncrement() const { return 1.0 / (scan_rate * samples_per_revolution); }
   static NavLidarConfig load(const std::string& path);
   static NavLidarConfig parse(const std::string& yaml, const std::string& source);

@@ -65,6 +65,10 @@ struct SimConfig {
   bool truth_points = false;         // also compute the noise-free world-frame hit points
   std::string velodyne_link = "velodyne", nav_link = "nav_laser", imu_link = "imu_link";
 
+  // LiDAR return dropouts: probability that a return is lost (-1 = the
+  // sensor file's dropout_probability; docs/sim.md).
+  double nav_dropout = -1, vlp_dropout = -1;
+
   // Wheel slip (radius and track errors come from true_mounts).
   double slip_sigma = 0.002;         // relative, Gauss-Markov
   double slip_correlation_time = 0.5;  // [s]

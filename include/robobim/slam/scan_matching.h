@@ -19,6 +19,7 @@
 
 #include <Eigen/Core>
 #include <cstdint>
+#include <unordered_map>
 #include <vector>
 
 namespace robobim {
@@ -89,6 +90,48 @@ struct RealTimeSearch {
 };
 CorrelativeResult realTimeMatch(const ProbabilityGrid& grid, const PointCloud2D& points, const Pose2& initial,
                                 const RealTimeSearch& search);
+
+// The surfaces a submap has seen, below the grid's resolution: for every
+// cell that received hits, the mean of those hits (a wall's points average
+// onto the wall, wherever it lies within the cell). refineToSurfaces()
+// matches a scan point to the line through the means around it.
+class SurfaceMap {
+ public:
+  explicit SurfaceMap(double cell = 0.05) : cell_(cell) {}
+  void insert(const PointCloud2D& points);
+  // The mean nearest to q among the cells within `reach` cells, and the
+  // normal of the line fitted through the means of the 5 x 5 cells around
+  // it; false when there is none or the neighbourhood is not a line.
+  bool line(const Eigen::Vector2d& q, Eigen::Vector2d* point, Eigen::Vector2d* normal, int reach = 2) const;
+  size_t size() const { return cells_.size(); }
+  size_t memoryBytes() const { return cells_.size() * (sizeof(uint64_t) + sizeof(Acc) + 16); }
+
+ private:
+  struct Acc {
+    float sx = 0, sy = 0;
+    uint32_t n = 0;
+  };
+  uint64_t key(int i, int j) const {
+    return (static_cast<uint64_t>(static_cast<uint32_t>(i)) << 32) | static_cast<uint32_t>(j);
+  }
+  const Acc* find(int i, int j) const;
+  double cell_;
+  std::unordered_map<uint64_t, Acc> cells_;
+};
+
+struct SurfaceMatchOptions {
+  int iterations = 5;
+  double max_distance = 0.15;        // [m] correspondences farther than this are dropped
+  double huber = 0.02;               // [m]
+  double translation_weight = 2.0;   // as CeresMatchOptions, per point-to-line residual of the mean point
+  double rotation_weight = 5.0;
+};
+
+// Point-to-line Gauss-Newton of `points` (scan frame) against the surfaces,
+// from `initial`, with the priors towards `prior`; the result's score is
+// the fraction of points with a correspondence.
+MatchResult refineToSurfaces(const SurfaceMap& map, const PointCloud2D& points, const Pose2& initial,
+                             const Pose2& prior, const SurfaceMatchOptions& options);
 
 class FastCorrelativeMatcher {
  public:

@@ -66,6 +66,7 @@ struct SlamConfig {
   double rotation_weight = 5.0;      // [1/rad]
   double realtime_search_linear = 0.15;  // [m] correlative search before Ceres (0 = off)
   double realtime_search_angular = 0.06; // [rad]
+  bool surface_refinement = true;    // point-to-line refinement on the submaps' sub-cell surfaces
   int match_max_iterations = 20;
   double min_match_score = 0.35;   // below: the scan is matched but not inserted
   double motion_filter_distance = 0.2;   // [m]
@@ -135,6 +136,7 @@ void forEachParameter(SlamConfig& c, V&& v) {
   v("rotation_weight", c.rotation_weight);
   v("realtime_search_linear", c.realtime_search_linear);
   v("realtime_search_angular", c.realtime_search_angular);
+  v("surface_refinement", c.surface_refinement);
   v("match_max_iterations", c.match_max_iterations);
   v("min_match_score", c.min_match_score);
   v("motion_filter_distance", c.motion_filter_distance);
@@ -222,7 +224,8 @@ struct ConstraintInfo {
 };
 
 struct SlamStats {
-  uint64_t scans = 0, refused = 0, nodes = 0, submaps = 0;
+  uint64_t scans = 0, nodes = 0, submaps = 0;
+  uint64_t refused = 0;               // scans, odometry and IMU samples refused
   uint64_t loop_searches = 0, loop_candidates = 0, loops_accepted = 0, loops_rejected = 0;
   uint64_t optimizations = 0;
   double last_match_score = 0;
