@@ -71,6 +71,7 @@ add_subdirectory(src/odometry)
 add_subdirectory(src/calibration)
 add_subdirectory(src/bim)
 add_subdirectory(src/mission)
+add_subdirectory(src/slam)
 
 # Foundation tests (robot description, package metadata).
 if(CATKIN_ENABLE_TESTING)

@@ -66,6 +66,10 @@ struct SimConfig {
   bool truth_points = false;         // also compute the noise-free world-frame hit points
   std::string velodyne_link = "velodyne", nav_link = "nav_laser", imu_link = "imu_link";
 
+  // LiDAR return dropouts: probability that a return is lost (-1 = the
+  // sensor file's dropout_probability; docs/sim.md).
+  double nav_dropout = -1, vlp_dropout = -1;
+
   // Wheel slip (radius and track errors come from true_mounts).
   double slip_sigma = 0.002;         // relative, Gauss-Markov
   double slip_correlation_time = 0.5;  // [s]
@@ -119,7 +123,9 @@ void forEachParameter(SimConfig& c, Visit&& v) {
   v("velodyne/rpm", c.vlp_rpm);
   v("velodyne/timing", c.vlp_timing);
   v("velodyne/packets", c.vlp_packets);
+  v("velodyne/dropout", c.vlp_dropout);
   v("nav_lidar/enabled", c.nav_lidar);
+  v("nav_lidar/dropout", c.nav_dropout);
   v("imu/enabled", c.imu);
   v("truth_points", c.truth_points);
   v("wheel/slip_sigma", c.slip_sigma);
