@@ -79,7 +79,7 @@ if(CATKIN_ENABLE_TESTING)
   # Defaults from one source: config/*.yaml and cfg/*.cfg against the config
   # structs of the nodelets (+ the firmware's gains).
   robobim_add_gtest(test_config_defaults test/unit/test_config_defaults.cpp
-                    LIBS robobim_deskew robobim_odometry robobim_calibration robobim_gimbal robobim_gimbal_control
+                    LIBS robobim_deskew robobim_odometry robobim_slam robobim_calibration robobim_gimbal robobim_gimbal_control
                          ${YAML_CPP_LIBRARIES})
   robobim_add_rostest(test/integration/description.test)
 endif()

@@ -13,6 +13,7 @@
 #include "robobim/ros/parameters.h"
 #include "robobim/ros/robot.h"
 #include "robobim/slam/slam.h"
+#include "robobim/slam/slam_node.h"
 
 #include <nav_msgs/OccupancyGrid.h>
 #include <nodelet/nodelet.h>
@@ -36,30 +37,23 @@ class SlamNodelet : public nodelet::Nodelet {
     ros::NodeHandle& pnh = getPrivateNodeHandle();
     SlamConfig cfg;
     ros_adapter::loadConfig(pnh, &cfg);
-    pnh.param<std::string>("map_frame", map_frame_, "map");
-    pnh.param<std::string>("odom_frame", odom_frame_, "odom");
-    pnh.param<std::string>("laser_link", laser_link_, "nav_laser");
-    pnh.param("tf_rate", tf_rate_, 30.0);
-    pnh.param("map_rate", map_rate_, 0.5);
-    pnh.param("local_map_rate", local_rate_, 2.0);
-    pnh.param("local_map_half_size", local_half_, 8.0);
-    pnh.param("odometry_timeout", odom_timeout_, 1.0);
-    pnh.param("odometry_gap", odom_gap_, 0.2);
+    ros_adapter::loadConfig(pnh, &node_);
+    const std::string bad = node_.check();
+    if (!bad.empty()) throw std::invalid_argument("Slam: parameter " + bad);
     const ros_adapter::LoadedRobot robot = ros_adapter::loadRobot(nh, pnh);
-    const Eigen::Isometry3d laser = robot.model.linkPose(laser_link_);
-    const Eigen::Isometry3d imu =
-        robot.model.hasLink("imu_link") ? robot.model.linkPose("imu_link") : Eigen::Isometry3d::Identity();
+    if (!pnh.hasParam("scan_time_offset"))  // the calibration's, unless set explicitly
+      cfg.scan_time_offset = robot.calibration.timeOffset("nav_scan") - robot.calibration.timeOffset("wheel_odom");
+    const Eigen::Isometry3d laser = robot.model.linkPose(node_.laser_link);
+    const Eigen::Isometry3d imu = robot.model.hasLink(node_.imu_link) ? robot.model.linkPose(node_.imu_link)
+                                                                      : Eigen::Isometry3d::Identity();
     slam_ = std::make_unique<Slam>(cfg, laser, imu);
-    NODELET_INFO("Slam: %s; %s in base_link at (%.3f, %.3f, %.3f)", robot.describe().c_str(), laser_link_.c_str(),
-                 laser.translation().x(), laser.translation().y(), laser.translation().z());
-    std::string state;
-    pnh.param<std::string>("state_file", state, "");
-    if (!state.empty()) {
-      slam_->load(state);  // throws with the file and the problem: the nodelet does not start half-configured
-      double x, y, yaw;
-      pnh.param("initial_x", x, 0.0), pnh.param("initial_y", y, 0.0), pnh.param("initial_yaw", yaw, 0.0);
-      slam_->setLocalizationOnly(cfg.localization_only, Pose2(x, y, yaw));
-      NODELET_INFO("Slam: loaded %s (%d nodes)%s", state.c_str(), slam_->nodeCount(),
+    NODELET_INFO("Slam: %s; %s in base_link at (%.3f, %.3f, %.3f), scan time offset %.4f s", robot.describe().c_str(),
+                 node_.laser_link.c_str(), laser.translation().x(), laser.translation().y(), laser.translation().z(),
+                 cfg.scan_time_offset);
+    if (!node_.state_file.empty()) {
+      slam_->load(node_.state_file);  // throws with the file and the problem: no half-configured start
+      slam_->setLocalizationOnly(cfg.localization_only, Pose2(node_.initial_x, node_.initial_y, node_.initial_yaw));
+      NODELET_INFO("Slam: loaded %s (%d nodes)%s", node_.state_file.c_str(), slam_->nodeCount(),
                    cfg.localization_only ? ", localisation only" : "");
     }
     slam_->setLoopClosureCallback([this](const LoopClosureEvent& e) { publishLoop(e); });
@@ -74,10 +68,10 @@ class SlamNodelet : public nodelet::Nodelet {
     save_state_srv_ = pnh.advertiseService("save_state", &SlamNodelet::onSaveState, this);
     load_state_srv_ = pnh.advertiseService("load_state", &SlamNodelet::onLoadState, this);
     tf_ = std::make_unique<tf2_ros::TransformBroadcaster>();
-    tf_timer_ = nh.createTimer(ros::Duration(1.0 / tf_rate_), [this](const ros::TimerEvent&) { publishTf(); });
-    map_timer_ = nh.createTimer(ros::Duration(1.0 / map_rate_), [this](const ros::TimerEvent&) { publishMap(false); });
-    local_timer_ = nh.createTimer(ros::Duration(1.0 / local_rate_), [this](const ros::TimerEvent&) { publishMap(true); });
-    marker_timer_ = nh.createTimer(ros::Duration(1.0), [this](const ros::TimerEvent&) { publishMarkers(); });
+    tf_timer_ = nh.createTimer(ros::Duration(1.0 / node_.tf_rate), [this](const ros::TimerEvent&) { publishTf(); });
+    map_timer_ = nh.createTimer(ros::Duration(1.0 / node_.map_rate), [this](const ros::TimerEvent&) { publishMap(false); });
+    local_timer_ = nh.createTimer(ros::Duration(1.0 / node_.local_map_rate), [this](const ros::TimerEvent&) { publishMap(true); });
+    marker_timer_ = nh.createTimer(ros::Duration(1.0 / node_.marker_rate), [this](const ros::TimerEvent&) { publishMarkers(); });
     diag_ = ros_adapter::makeDiagnostics(nh, pnh, getName(), "nav_laser");
     diag_.updater->add("slam", this, &SlamNodelet::diagnose);
   }
@@ -90,7 +84,7 @@ class SlamNodelet : public nodelet::Nodelet {
       return;
     }
     const double since_odom = s.stamp - last_odom_stamp_.load();
-    if (last_odom_stamp_.load() > 0 && since_odom > odom_timeout_)
+    if (last_odom_stamp_.load() > 0 && since_odom > node_.odometry_timeout)
       NODELET_ERROR_THROTTLE(2.0, "Slam: no /wheel_odom for %.2f s (the map is kept; scans wait for odometry)",
                              since_odom);
     const ScanResult r = slam_->addScan(s);
@@ -104,7 +98,7 @@ class SlamNodelet : public nodelet::Nodelet {
   void onOdom(const nav_msgs::Odometry::ConstPtr& msg) {
     const double t = msg->header.stamp.toSec();
     const double last = last_odom_stamp_.load();
-    if (last > 0 && t - last > odom_gap_ && t > last)
+    if (last > 0 && t - last > node_.odometry_gap && t > last)
       NODELET_WARN_THROTTLE(2.0, "Slam: gap of %.3f s in /wheel_odom (odom -> base_link)", t - last);
     const std::string err = slam_->addOdometry(t, ros_adapter::toPose2(msg->pose.pose));
     if (!err.empty()) {
@@ -123,21 +117,21 @@ class SlamNodelet : public nodelet::Nodelet {
     if (!slam_->hasPose()) return;
     const Pose2 m2o = slam_->mapToOdom();
     tf_->sendTransform(ros_adapter::toTransformStamped(poseFromPlanar(Eigen::Vector3d(m2o.x, m2o.y, m2o.yaw)),
-                                                      ros::Time::now(), map_frame_, odom_frame_));
+                                                      ros::Time::now(), node_.map_frame, node_.odom_frame));
   }
 
   void publishMap(bool local) {
     if (slam_->nodeCount() == 0) return;
     ros::Publisher& pub = local ? local_pub_ : map_pub_;
     if (local && pub.getNumSubscribers() == 0) return;
-    const OccupancyGrid2D g = local ? slam_->exportLocalMap(slam_->currentPose(), local_half_) : slam_->exportMap();
-    pub.publish(ros_adapter::toMsg(g, map_frame_, ros::Time::now()));
+    const OccupancyGrid2D g = local ? slam_->exportLocalMap(slam_->currentPose(), node_.local_map_half_size) : slam_->exportMap();
+    pub.publish(ros_adapter::toMsg(g, node_.map_frame, ros::Time::now()));
   }
 
   void publishLoop(const LoopClosureEvent& e) {
     robobim::LoopClosure m;
     m.header.stamp = ros_adapter::fromSec(e.stamp);
-    m.header.frame_id = map_frame_;
+    m.header.frame_id = node_.map_frame;
     m.node_id = e.node_id;
     m.submap_id = e.submap_id;
     m.submap_node_id = e.submap_node_id;
@@ -160,7 +154,7 @@ class SlamNodelet : public nodelet::Nodelet {
     const float rgb[3][3] = {{0.6f, 0.6f, 0.6f}, {1.f, 0.1f, 0.1f}, {0.2f, 0.4f, 1.f}};
     auto marker = [&](const std::string& name, int type, int id, const float* c, double scale) {
       visualization_msgs::Marker m;
-      m.header.frame_id = map_frame_;
+      m.header.frame_id = node_.map_frame;
       m.header.stamp = ros::Time::now();
       m.ns = name;
       m.id = id;
@@ -249,8 +243,7 @@ class SlamNodelet : public nodelet::Nodelet {
   }
 
   std::unique_ptr<Slam> slam_;
-  std::string map_frame_, odom_frame_, laser_link_;
-  double tf_rate_ = 30, map_rate_ = 0.5, local_rate_ = 2, local_half_ = 8, odom_timeout_ = 1, odom_gap_ = 0.2;
+  SlamNodeConfig node_;
   std::atomic<double> last_odom_stamp_{0}, last_scan_stamp_{0};
   uint64_t refused_seen_ = 0;
   ros::Publisher map_pub_, local_pub_, loop_pub_, marker_pub_;

@@ -9,6 +9,8 @@
 #include "robobim/gimbal/gimbal_link.h"
 #include "robobim/odometry/gimbal_lidar_odometry.h"
 #include "robobim/odometry/nav_lidar_odometry.h"
+#include "robobim/slam/slam.h"
+#include "robobim/slam/slam_node.h"
 
 #include "gimbal_control.h"
 
@@ -153,6 +155,13 @@ TEST(ConfigDefaults, OdometryYamlEqualsTheStructs) {
   expectYamlAgrees("config/odometry.yaml", y["gimbal_lidar_odometry"],
                    dumpParameters(odometry::GimbalOdometryOptions()), &compared);
   EXPECT_GE(compared, 15);
+}
+
+TEST(ConfigDefaults, SlamYamlEqualsTheStructs) {
+  int compared = 0;
+  expectYamlAgrees("config/slam.yaml", YAML::LoadFile(kRoot + "/config/slam.yaml"),
+                   merged({dumpParameters(slam::SlamConfig()), dumpParameters(slam::SlamNodeConfig())}), &compared);
+  EXPECT_GE(compared, 60);
 }
 
 TEST(ConfigDefaults, GimbalYamlCfgAndFirmwareGainsAgree) {
