@@ -56,9 +56,12 @@ void writeWithHeader(const std::string& path, const std::string& header, const C
 
 struct Field {
   std::string name;
-  size_t offset = 0, size = 0;
-  char type = 'F';  // F float, U unsigned, I signed
+  size_t offset = 0, size = 0;  // bytes in a binary record
+  char type = 'F';              // F float, U unsigned, I signed
+  size_t value = 0;             // index of its first value in an ASCII record
 };
+
+enum class Encoding { kBinaryLittle, kBinaryBig, kAscii };
 
 constexpr size_t kMaxHeader = 65536;
 
@@ -99,7 +102,11 @@ size_t parseCount(const std::string& path, const std::string& token) {
   }
 }
 
-double numberAt(const char* p, const Field& f) {
+double numberAt(const char* raw, const Field& f, bool swap = false) {
+  char b[8] = {0};
+  std::memcpy(b, raw, std::min<size_t>(f.size, 8));
+  if (swap) std::reverse(b, b + std::min<size_t>(f.size, 8));
+  const char* p = b;
   switch (f.type) {
     case 'F': {
       if (f.size == 8) {
@@ -125,9 +132,58 @@ double numberAt(const char* p, const Field& f) {
   }
 }
 
-CloudFile decode(const std::string& path, const std::vector<Field>& fields, size_t n, size_t header_len) {
-  if (fields.empty()) throw std::runtime_error(path + ": no fields");
-  const size_t rec = fields.back().offset + fields.back().size;
+struct Columns {
+  const Field *x = nullptr, *y = nullptr, *z = nullptr, *intensity = nullptr, *time = nullptr, *ring = nullptr;
+};
+
+Columns columnsOf(const std::string& path, const std::vector<Field>& fields, CloudFile* out) {
+  Columns c;
+  for (const Field& f : fields) {
+    out->fields.push_back(f.name);
+    if (f.name == "x") c.x = &f;
+    if (f.name == "y") c.y = &f;
+    if (f.name == "z") c.z = &f;
+    if (f.name == "intensity") c.intensity = &f;
+    if (f.name == "time") c.time = &f;
+    if (f.name == "ring") c.ring = &f;
+  }
+  if (!c.x || !c.y || !c.z) throw std::runtime_error(path + ": needs fields x, y, z");
+  if (c.time && c.time->type != 'F') throw std::runtime_error(path + ": field 'time' is not floating point");
+  if (c.ring && c.ring->type == 'F') throw std::runtime_error(path + ": field 'ring' is not an integer");
+  return c;
+}
+
+// One point from its field values (fetch(field) gives the field's number).
+template <class Fetch>
+void appendPoint(const Columns& c, Fetch&& fetch, CloudFile* out) {
+  PointXYZI p{static_cast<float>(fetch(*c.x)), static_cast<float>(fetch(*c.y)), static_cast<float>(fetch(*c.z)),
+              c.intensity ? static_cast<float>(fetch(*c.intensity)) : 0.0f};
+  out->points.push_back(p);
+  if (c.time) out->times.push_back(fetch(*c.time));
+  if (c.ring) out->rings.push_back(static_cast<std::uint16_t>(fetch(*c.ring)));
+}
+
+CloudFile decodeAscii(const std::string& path, const std::vector<Field>& fields, size_t values_per_point, size_t n,
+                      size_t header_len) {
+  CloudFile out;
+  const Columns c = columnsOf(path, fields, &out);
+  const std::string text = readFile(path, "cloud").substr(header_len);
+  std::istringstream in(text);
+  std::vector<double> v(values_per_point);
+  out.points.reserve(std::min<size_t>(n, text.size() / (2 * values_per_point) + 1));
+  for (size_t k = 0; k < n; ++k) {
+    for (double& x : v)
+      if (!(in >> x)) throw std::runtime_error(path + ": truncated ASCII data at point " + std::to_string(k));
+    appendPoint(c, [&v](const Field& f) { return v[f.value]; }, &out);
+  }
+  return out;
+}
+
+// values_per_point: numbers per ASCII line; rec: bytes per binary record.
+CloudFile decode(const std::string& path, const std::vector<Field>& fields, size_t values_per_point, size_t rec,
+                 size_t n, size_t header_len, Encoding encoding) {
+  if (fields.empty() || rec == 0) throw std::runtime_error(path + ": no fields");
+  if (encoding == Encoding::kAscii) return decodeAscii(path, fields, values_per_point, n, header_len);
   const uint64_t size = regularFileSize(path, "cloud");
   const uint64_t have = size > header_len ? size - header_len : 0;
   if (have / rec < n)
@@ -137,26 +193,14 @@ CloudFile decode(const std::string& path, const std::vector<Field>& fields, size
   if (have > static_cast<uint64_t>(n) * rec)
     throw std::runtime_error(path + ": " + std::to_string(have - static_cast<uint64_t>(n) * rec) +
                              " bytes after the " + std::to_string(n) + " announced points");
-  const Field *fx = nullptr, *fy = nullptr, *fz = nullptr, *fi = nullptr, *ft = nullptr, *fr = nullptr;
   CloudFile out;
-  for (const Field& f : fields) {
-    out.fields.push_back(f.name);
-    if (f.name == "x") fx = &f;
-    if (f.name == "y") fy = &f;
-    if (f.name == "z") fz = &f;
-    if (f.name == "intensity") fi = &f;
-    if (f.name == "time") ft = &f;
-    if (f.name == "ring") fr = &f;
-  }
-  for (const Field* f : {fx, fy, fz})
-    if (!f || f->type != 'F' || f->size != 4) throw std::runtime_error(path + ": needs float32 fields x, y, z");
-  if (ft && ft->type != 'F') throw std::runtime_error(path + ": field 'time' is not floating point");
-  if (fr && fr->type == 'F') throw std::runtime_error(path + ": field 'ring' is not an integer");
+  const Columns c = columnsOf(path, fields, &out);
+  const bool swap = encoding == Encoding::kBinaryBig;  // this machine is little-endian
   std::ifstream in(path, std::ios::binary);
   in.seekg(static_cast<std::streamoff>(header_len));
   out.points.reserve(n);
-  if (ft) out.times.reserve(n);
-  if (fr) out.rings.reserve(n);
+  if (c.time) out.times.reserve(n);
+  if (c.ring) out.rings.reserve(n);
   std::vector<char> buf;
   const size_t chunk = 1 << 16;
   for (size_t i0 = 0; i0 < n; i0 += chunk) {
@@ -166,14 +210,7 @@ CloudFile decode(const std::string& path, const std::vector<Field>& fields, size
     if (static_cast<size_t>(in.gcount()) != buf.size()) throw std::runtime_error(path + ": truncated data");
     for (size_t i = 0; i < m; ++i) {
       const char* r = buf.data() + i * rec;
-      PointXYZI p{0, 0, 0, 0};
-      std::memcpy(&p.x, r + fx->offset, 4);
-      std::memcpy(&p.y, r + fy->offset, 4);
-      std::memcpy(&p.z, r + fz->offset, 4);
-      if (fi) p.intensity = static_cast<float>(numberAt(r + fi->offset, *fi));
-      out.points.push_back(p);
-      if (ft) out.times.push_back(numberAt(r + ft->offset, *ft));
-      if (fr) out.rings.push_back(static_cast<std::uint16_t>(numberAt(r + fr->offset, *fr)));
+      appendPoint(c, [r, swap](const Field& f) { return numberAt(r + f.offset, f, swap); }, &out);
     }
   }
   return out;
@@ -219,31 +256,38 @@ CloudFile readCloudPly(const std::string& path) {
       {"float", {'F', 4}}, {"float32", {'F', 4}}, {"double", {'F', 8}}, {"float64", {'F', 8}}};
   std::vector<Field> fields;
   size_t n = 0, offset = 0;
-  bool vertex = false, have_n = false, binary = false;
+  bool vertex = false, have_n = false;
+  std::string format;
   while (std::getline(h, line)) {
     std::istringstream ls(line);
     std::string a, b, c;
     ls >> a >> b >> c;
-    if (a == "format") binary = b == "binary_little_endian";
+    if (a == "format") format = b;
     if (a == "element") {
+      if (!have_n && b != "vertex" && c != "0")
+        throw std::runtime_error(path + ": PLY element '" + b + "' before the vertices is not supported");
       vertex = b == "vertex";
       if (vertex) {
         n = parseCount(path, c);
         have_n = true;
-      } else if (c != "0") {
-        throw std::runtime_error(path + ": PLY element '" + b + "' besides the vertices is not supported");
       }
     }
     if (a == "property" && vertex) {
       auto it = types.find(b);
       if (it == types.end()) throw std::runtime_error(path + ": unsupported PLY property '" + line + "'");
-      fields.push_back({c, offset, it->second.second, it->second.first});
+      fields.push_back({c, offset, it->second.second, it->second.first, fields.size()});
       offset += it->second.second;
     }
   }
-  if (!binary) throw std::runtime_error(path + ": not a binary little-endian PLY");
+  // Elements after the vertices (faces of a mesh) are ignored in ASCII; in
+  // binary they are refused by the size check unless empty.
+  Encoding encoding;
+  if (format == "binary_little_endian") encoding = Encoding::kBinaryLittle;
+  else if (format == "binary_big_endian") encoding = Encoding::kBinaryBig;
+  else if (format == "ascii") encoding = Encoding::kAscii;
+  else throw std::runtime_error(path + ": unknown PLY format '" + format + "'");
   if (!have_n) throw std::runtime_error(path + ": PLY header has no 'element vertex' count");
-  return decode(path, fields, n, header_len);
+  return decode(path, fields, fields.size(), offset, n, header_len, encoding);
 }
 
 CloudFile readCloudPcd(const std::string& path) {
@@ -277,17 +321,20 @@ CloudFile readCloudPcd(const std::string& path) {
   }
   if (names.empty() && types.empty() && !have_n) throw std::runtime_error(path + ": not a PCD file");
   if (!have_n) throw std::runtime_error(path + ": PCD header has no POINTS count");
-  if (data != "binary") throw std::runtime_error(path + ": PCD data is not 'binary' (DATA " + data + ")");
+  if (data != "binary" && data != "ascii")
+    throw std::runtime_error(path + ": PCD DATA " + data + " is not supported (ascii or binary)");
   if (counts.empty()) counts.assign(names.size(), 1);
   if (names.size() != types.size() || names.size() != sizes.size() || names.size() != counts.size())
     throw std::runtime_error(path + ": PCD FIELDS, TYPE, SIZE, COUNT differ in length");
   std::vector<Field> fields;
-  size_t offset = 0;
+  size_t offset = 0, value = 0;
   for (size_t i = 0; i < names.size(); ++i) {
-    fields.push_back({names[i], offset, sizes[i] * counts[i], types[i].empty() ? 'F' : types[i][0]});
+    // A field of COUNT > 1 is read as its first element.
+    fields.push_back({names[i], offset, sizes[i], types[i].empty() ? 'F' : types[i][0], value});
     offset += sizes[i] * counts[i];
+    value += counts[i];
   }
-  return decode(path, fields, n, header_len);
+  return decode(path, fields, value, offset, n, header_len, data == "ascii" ? Encoding::kAscii : Encoding::kBinaryLittle);
 }
 
 CloudFile readCloudFile(const std::string& path) {

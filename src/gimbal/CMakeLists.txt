@@ -55,12 +55,12 @@ install(TARGETS robobim_gimbal_nodelet
   ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION})
 
-catkin_install_python(PROGRAMS nodes/gimbal_qemu_node.py
+catkin_install_python(PROGRAMS ${PROJECT_SOURCE_DIR}/nodes/gimbal_qemu_node.py
   DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 
 # CLI: a virtual gimbal MCU on a pty, and a protocol line helper.
-robobim_add_tool(gimbal_vmcu gimbal_vmcu_tool.cpp LIBS robobim_gimbal)
-robobim_add_tool(gimbal_line gimbal_line_tool.cpp LIBS robobim_gimbal)
+robobim_add_tool(gimbal_vmcu tools/gimbal_vmcu_tool.cpp LIBS robobim_gimbal)
+robobim_add_tool(gimbal_line tools/gimbal_line_tool.cpp LIBS robobim_gimbal)
 
 robobim_add_bench(gimbal ${PROJECT_SOURCE_DIR}/bench/src/bench_gimbal.cpp
   LIBS robobim_gimbal robobim_gimbal_control robobim_gimbal_plant robobim_gimbal_protocol)

@@ -1,9 +1,10 @@
 #include "robobim/mission/evaluation.h"
 
+#include "robobim/common/cloud_io.h"
 #include "robobim/common/file_io.h"
 #include "robobim/common/yaml_reader.h"
 #include "robobim/mission/grid_analysis.h"
-#include "robobim/sim/occupancy_grid.h"
+#include "robobim/sim/rasterise.h"
 #include "robobim/sim/ray_caster.h"
 #include "robobim/sim/world.h"
 
@@ -255,9 +256,7 @@ EvaluationResult evaluateRun(const EvaluationInputs& in, const sim::World& world
   sim::RasterOptions ro;
   ro.resolution = 0.05;
   ro.z_max = c.raster_z_max;
-  const sim::OccupancyGrid sg = sim::rasteriseWorld(world, map_T_world, ro);
-  OccupancyGrid2D truth(sg.width, sg.height, sg.resolution, Pose2(sg.origin.x(), sg.origin.y(), 0));
-  truth.data = sg.data;
+  const OccupancyGrid2D truth = sim::rasteriseWorld(world, map_T_world, ro);
   const GridAnalysis ga(truth, c.robot_radius);
   Cell sc;
   std::vector<uint8_t> reach;
@@ -562,179 +561,11 @@ std::string EvaluationResult::table() const {
 
 // --- readers -------------------------------------------------------------------------
 
-namespace {
-
-struct Prop {
-  std::string name, type;
-  int size = 0;
-};
-int typeSize(const std::string& t) {
-  if (t == "char" || t == "uchar" || t == "int8" || t == "uint8") return 1;
-  if (t == "short" || t == "ushort" || t == "int16" || t == "uint16") return 2;
-  if (t == "int" || t == "uint" || t == "float" || t == "int32" || t == "uint32" || t == "float32") return 4;
-  if (t == "double" || t == "float64") return 8;
-  return 0;
-}
-double readScalar(const char* p, const std::string& t, bool swap) {
-  char b[8];
-  const int n = typeSize(t);
-  std::memcpy(b, p, n);
-  if (swap) std::reverse(b, b + n);
-  if (t == "float" || t == "float32") { float v; std::memcpy(&v, b, 4); return v; }
-  if (t == "double" || t == "float64") { double v; std::memcpy(&v, b, 8); return v; }
-  if (t == "char" || t == "int8") return static_cast<int8_t>(b[0]);
-  if (t == "uchar" || t == "uint8") return static_cast<uint8_t>(b[0]);
-  if (t == "short" || t == "int16") { int16_t v; std::memcpy(&v, b, 2); return v; }
-  if (t == "ushort" || t == "uint16") { uint16_t v; std::memcpy(&v, b, 2); return v; }
-  if (t == "int" || t == "int32") { int32_t v; std::memcpy(&v, b, 4); return v; }
-  uint32_t v;
-  std::memcpy(&v, b, 4);
-  return v;
-}
-
-}  // namespace
-
-std::vector<Eigen::Vector3f> readCloudPly(const std::string& path) {
-  const std::string data = readFile(path, "PLY cloud");
-  size_t pos = 0;
-  auto line = [&]() {
-    const size_t e = data.find('\n', pos);
-    if (e == std::string::npos) throw std::runtime_error(path + ": PLY header without end_header");
-    std::string l = data.substr(pos, e - pos);
-    pos = e + 1;
-    if (!l.empty() && l.back() == '\r') l.pop_back();
-    return l;
-  };
-  if (line() != "ply") throw std::runtime_error(path + ": not a PLY file (no 'ply' magic)");
-  std::string format;
-  size_t count = 0;
-  std::vector<Prop> props;
-  bool in_vertex = false, vertex_first = true, seen_vertex = false;
-  for (std::string l = line(); l != "end_header"; l = line()) {
-    std::istringstream s(l);
-    std::string w;
-    s >> w;
-    if (w == "format") s >> format;
-    else if (w == "element") {
-      std::string name;
-      size_t n;
-      s >> name >> n;
-      in_vertex = name == "vertex";
-      if (in_vertex) count = n, seen_vertex = true;
-      else if (!seen_vertex) vertex_first = false;
-    } else if (w == "property" && in_vertex) {
-      Prop p;
-      s >> p.type;
-      if (p.type == "list") throw std::runtime_error(path + ": list properties on vertices are not supported");
-      s >> p.name;
-      p.size = typeSize(p.type);
-      if (!p.size) throw std::runtime_error(path + ": unknown PLY type '" + p.type + "'");
-      props.push_back(p);
-    }
-  }
-  if (!seen_vertex) throw std::runtime_error(path + ": no vertex element");
-  if (!vertex_first) throw std::runtime_error(path + ": the vertex element must come first");
-  int ix = -1, iy = -1, iz = -1;
-  for (size_t k = 0; k < props.size(); ++k) {
-    if (props[k].name == "x") ix = static_cast<int>(k);
-    if (props[k].name == "y") iy = static_cast<int>(k);
-    if (props[k].name == "z") iz = static_cast<int>(k);
-  }
-  if (ix < 0 || iy < 0 || iz < 0) throw std::runtime_error(path + ": vertex property x, y or z missing");
-  std::vector<Eigen::Vector3f> out(count);
-  if (format == "ascii") {
-    std::istringstream s(data.substr(pos));
-    std::vector<double> v(props.size());
-    for (size_t k = 0; k < count; ++k) {
-      for (auto& x : v)
-        if (!(s >> x)) throw std::runtime_error(path + ": truncated ASCII data at vertex " + std::to_string(k));
-      out[k] = Eigen::Vector3f(v[ix], v[iy], v[iz]);
-    }
-    return out;
-  }
-  const bool little = format == "binary_little_endian";
-  if (!little && format != "binary_big_endian") throw std::runtime_error(path + ": unknown PLY format '" + format + "'");
-  size_t stride = 0;
-  std::vector<size_t> off;
-  for (const auto& p : props) off.push_back(stride), stride += p.size;
-  if (data.size() - pos < count * stride)
-    throw std::runtime_error(path + ": truncated: " + std::to_string(count) + " vertices need " +
-                             std::to_string(count * stride) + " bytes, " + std::to_string(data.size() - pos) + " left");
-  const bool swap = !little;  // this machine is little-endian
-  const char* base = data.data() + pos;
-  for (size_t k = 0; k < count; ++k) {
-    const char* p = base + k * stride;
-    out[k] = Eigen::Vector3f(readScalar(p + off[ix], props[ix].type, swap), readScalar(p + off[iy], props[iy].type, swap),
-                             readScalar(p + off[iz], props[iz].type, swap));
-  }
-  return out;
-}
-
-std::vector<Eigen::Vector3f> readCloudPcd(const std::string& path) {
-  const std::string data = readFile(path, "PCD cloud");
-  size_t pos = 0;
-  std::vector<std::string> fields, types;
-  std::vector<int> sizes, counts;
-  size_t points = 0;
-  std::string mode;
-  while (mode.empty()) {
-    const size_t e = data.find('\n', pos);
-    if (e == std::string::npos) throw std::runtime_error(path + ": PCD header without DATA");
-    std::istringstream s(data.substr(pos, e - pos));
-    pos = e + 1;
-    std::string key, v;
-    s >> key;
-    if (key.empty() || key[0] == '#') continue;
-    if (key == "FIELDS") while (s >> v) fields.push_back(v);
-    else if (key == "SIZE") while (s >> v) sizes.push_back(std::stoi(v));
-    else if (key == "TYPE") while (s >> v) types.push_back(v);
-    else if (key == "COUNT") while (s >> v) counts.push_back(std::stoi(v));
-    else if (key == "POINTS") s >> points;
-    else if (key == "DATA") s >> mode;
-  }
-  if (counts.empty()) counts.assign(fields.size(), 1);
-  if (sizes.size() != fields.size() || types.size() != fields.size() || counts.size() != fields.size())
-    throw std::runtime_error(path + ": FIELDS, SIZE, TYPE and COUNT differ in length");
-  int ix = -1, iy = -1, iz = -1;
-  for (size_t k = 0; k < fields.size(); ++k) {
-    if (fields[k] == "x") ix = static_cast<int>(k);
-    if (fields[k] == "y") iy = static_cast<int>(k);
-    if (fields[k] == "z") iz = static_cast<int>(k);
-  }
-  if (ix < 0 || iy < 0 || iz < 0) throw std::runtime_error(path + ": field x, y or z missing");
-  std::vector<Eigen::Vector3f> out(points);
-  if (mode == "ascii") {
-    std::istringstream s(data.substr(pos));
-    size_t nv = 0;
-    for (int c : counts) nv += c;
-    std::vector<double> v(nv);
-    std::vector<size_t> first(fields.size());
-    for (size_t k = 0, o = 0; k < fields.size(); o += counts[k], ++k) first[k] = o;
-    for (size_t k = 0; k < points; ++k) {
-      for (auto& x : v)
-        if (!(s >> x)) throw std::runtime_error(path + ": truncated ASCII data at point " + std::to_string(k));
-      out[k] = Eigen::Vector3f(v[first[ix]], v[first[iy]], v[first[iz]]);
-    }
-    return out;
-  }
-  if (mode != "binary") throw std::runtime_error(path + ": DATA " + mode + " is not supported (use ascii or binary, or cloud.ply)");
-  size_t stride = 0;
-  std::vector<size_t> off;
-  for (size_t k = 0; k < fields.size(); ++k) off.push_back(stride), stride += sizes[k] * counts[k];
-  if (data.size() - pos < points * stride) throw std::runtime_error(path + ": truncated binary data");
-  auto type = [&](int k) {
-    const char t = types[k][0];
-    const int sz = sizes[k];
-    if (t == 'F') return std::string(sz == 8 ? "double" : "float");
-    if (t == 'U') return std::string(sz == 1 ? "uchar" : sz == 2 ? "ushort" : "uint");
-    return std::string(sz == 1 ? "char" : sz == 2 ? "short" : "int");
-  };
-  const std::string tx = type(ix), ty = type(iy), tz = type(iz);
-  for (size_t k = 0; k < points; ++k) {
-    const char* p = data.data() + pos + k * stride;
-    out[k] = Eigen::Vector3f(readScalar(p + off[ix], tx, false), readScalar(p + off[iy], ty, false),
-                             readScalar(p + off[iz], tz, false));
-  }
+std::vector<Eigen::Vector3f> readCloudXyz(const std::string& path) {
+  const CloudFile file = readCloudFile(path);
+  std::vector<Eigen::Vector3f> out;
+  out.reserve(file.points.size());
+  for (const PointXYZI& p : file.points) out.emplace_back(p.x, p.y, p.z);
   return out;
 }
 

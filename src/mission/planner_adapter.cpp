@@ -9,21 +9,6 @@
 namespace robobim {
 namespace mission {
 
-namespace {
-// The planner's grid and pose types (same fields as the common ones; issue 12
-// replaces them by robobim::OccupancyGrid2D / robobim::Pose2).
-planning::OccupancyGrid toPlanning(const OccupancyGrid2D& g) {
-  planning::OccupancyGrid p;
-  p.width = g.width;
-  p.height = g.height;
-  p.resolution = g.resolution;
-  p.origin = planning::Pose2(g.origin.x, g.origin.y, g.origin.yaw);
-  p.data = g.data;
-  return p;
-}
-planning::Pose2 toPlanning(const Pose2& p) { return planning::Pose2(p.x, p.y, p.yaw); }
-}  // namespace
-
 PathPlannerAdapter::PathPlannerAdapter(std::shared_ptr<planning::PathPlanner> planner, double budget,
                                        bool allow_reverse)
     : planner_(std::move(planner)), budget_(budget), allow_reverse_(allow_reverse) {
@@ -31,17 +16,17 @@ PathPlannerAdapter::PathPlannerAdapter(std::shared_ptr<planning::PathPlanner> pl
   if (!(budget > 0)) throw std::invalid_argument("PathPlannerAdapter: budget must be > 0");
 }
 
-void PathPlannerAdapter::setMap(const OccupancyGrid2D& grid) { planner_->setMap(toPlanning(grid)); }
+void PathPlannerAdapter::setMap(const OccupancyGrid2D& grid) { planner_->setMap(grid); }
 
 bool PathPlannerAdapter::isFree(const Pose2& pose) const {
   const auto checker = planner_->checker();
-  return checker && checker->isFree(toPlanning(pose));
+  return checker && checker->isFree(pose);
 }
 
 PlanAttempt PathPlannerAdapter::plan(const Pose2& start, const Pose2& goal) {
   planning::PlanRequest req;
-  req.start = toPlanning(start);
-  req.goal = toPlanning(goal);
+  req.start = start;
+  req.goal = goal;
   req.budget = budget_;
   req.allow_reverse = allow_reverse_;
   auto r = std::make_shared<planning::PlanResult>(planner_->plan(req));
@@ -52,7 +37,7 @@ PlanAttempt PathPlannerAdapter::plan(const Pose2& start, const Pose2& goal) {
   a.length = r->length;
   a.cusps = r->cusps;
   a.path.reserve(r->path.size());
-  for (const auto& p : r->path) a.path.emplace_back(p.pose.x, p.pose.y, p.pose.yaw);
+  for (const auto& p : r->path) a.path.push_back(p.pose);
   a.native = r;
   return a;
 }

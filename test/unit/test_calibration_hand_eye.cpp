@@ -10,6 +10,7 @@
 
 #include <random>
 
+using namespace robobim;
 using namespace robobim::calibration;
 
 namespace {

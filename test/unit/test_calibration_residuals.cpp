@@ -12,6 +12,7 @@
 
 #include <memory>
 
+using namespace robobim;
 using namespace robobim::calibration;
 using namespace robobim::calibration::internal;
 

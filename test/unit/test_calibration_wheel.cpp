@@ -10,6 +10,7 @@
 
 #include <cmath>
 
+using namespace robobim;
 using namespace robobim::calibration;
 
 namespace {

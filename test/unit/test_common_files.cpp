@@ -11,7 +11,9 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cstdio>
+#include <cstring>
 #include <functional>
 #include <fstream>
 #include <sys/stat.h>
@@ -200,6 +202,31 @@ TEST(CloudFiles, TimeAndRingRoundTripAndForeignLayouts) {
   ASSERT_EQ(u.points.size(), 1u);
   EXPECT_EQ(u.points[0].intensity, 200.0f);
   EXPECT_TRUE(u.times.empty());
+  // Other tools' layouts: ASCII PCD with a multi-count field before x y z,
+  // big-endian binary PLY with double coordinates.
+  std::ofstream(d + "/a.pcd") << "# .PCD v0.7\nVERSION 0.7\nFIELDS normal x y z\nSIZE 4 4 4 4\nTYPE F F F F\n"
+                                  "COUNT 3 1 1 1\nWIDTH 2\nHEIGHT 1\nPOINTS 2\nDATA ascii\n0 0 1 1.5 2.5 3.5\n0 0 1 4 5 6\n";
+  const CloudFile a = readCloudFile(d + "/a.pcd");
+  ASSERT_EQ(a.points.size(), 2u);
+  EXPECT_EQ(a.points[0].x, 1.5f);
+  EXPECT_EQ(a.points[1].z, 6.0f);
+  std::ofstream(d + "/a_short.pcd") << "# .PCD v0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nPOINTS 2\nDATA ascii\n1 2 3\n";
+  EXPECT_TRUE(contains(errorOf([&] { readCloudFile(d + "/a_short.pcd"); }), "truncated ASCII data at point 1"));
+  {
+    std::ofstream o(d + "/be.ply", std::ios::binary);
+    o << "ply\nformat binary_big_endian 1.0\nelement vertex 1\nproperty double x\nproperty double y\n"
+         "property double z\nend_header\n";
+    for (double v : {1.25, -2.0, 3.0}) {
+      char b[8];
+      std::memcpy(b, &v, 8);
+      std::reverse(b, b + 8);
+      o.write(b, 8);
+    }
+  }
+  const CloudFile be = readCloudFile(d + "/be.ply");
+  ASSERT_EQ(be.points.size(), 1u);
+  EXPECT_EQ(be.points[0].x, 1.25f);
+  EXPECT_EQ(be.points[0].y, -2.0f);
   // Truncated (a byte short) and trailing garbage are both named.
   const std::string ply = readFile(d + "/t.ply", "cloud");
   std::ofstream(d + "/short.ply", std::ios::binary) << ply.substr(0, ply.size() - 1);

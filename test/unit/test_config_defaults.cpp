@@ -100,7 +100,7 @@ std::map<std::string, std::string> cfgDefaults(const std::string& file) {
   ss << f.rdbuf();
   const std::string text = ss.str();
   std::map<std::string, std::string> out;
-  const std::regex add(R"(\.add\(\s*"(\w+)"\s*,\s*\w+\s*,\s*\w+\s*,\s*"(?:[^"\\]|\\.)*"\s*,\s*("[^"]*"|[-+.\w]+))");
+  const std::regex add(R"re(\.add\(\s*"(\w+)"\s*,\s*\w+\s*,\s*\w+\s*,\s*"(?:[^"\\]|\\.)*"\s*,\s*("[^"]*"|[-+.\w]+))re");
   for (auto it = std::sregex_iterator(text.begin(), text.end(), add); it != std::sregex_iterator(); ++it) {
     std::string v = (*it)[2].str();
     if (!v.empty() && v.front() == '"') v = v.substr(1, v.size() - 2);

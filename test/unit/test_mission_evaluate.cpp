@@ -7,7 +7,7 @@
 
 #include "robobim/common/file_io.h"
 #include "robobim/mission/evaluation.h"
-#include "robobim/sim/occupancy_grid.h"
+#include "robobim/sim/rasterise.h"
 #include "robobim/sim/world.h"
 
 #include <cmath>
@@ -161,12 +161,10 @@ TEST(MissionEvaluate, TruthLinesFromAFile) {
 TEST(MissionEvaluate, ExploredShareAndTrajectories) {
   const Fixture& f = fixture();
   sim::RasterOptions ro;
-  const sim::OccupancyGrid g = sim::rasteriseWorld(f.world, f.world.mapFromWorld(), ro);
   EvaluationInputs in;
   in.cloud = f.cloud;
   in.has_map = true;
-  in.map = OccupancyGrid2D(g.width, g.height, g.resolution, Pose2(g.origin.x(), g.origin.y(), 0));
-  in.map.data = g.data;
+  in.map = sim::rasteriseWorld(f.world, f.world.mapFromWorld(), ro);
   const double full = evaluateRun(in, f.world, config()).explored_share;
   EXPECT_NEAR(full, 1.0, 1e-9);
   // The east metre of the room unknown: world x 5..6 = map x 4..5.
@@ -212,7 +210,7 @@ TEST(MissionEvaluate, ReadsTheRunFolderFiles) {
       f.write(reinterpret_cast<const char*>(v), sizeof(v));
     }
   }
-  const auto a = readCloudPly(dir + "/cloud.ply");
+  const auto a = readCloudXyz(dir + "/cloud.ply");
   ASSERT_EQ(a.size(), 3u);
   for (size_t k = 0; k < 3; ++k) EXPECT_EQ(a[k], pts[k]);
   {  // ascii with a double and an int property
@@ -220,7 +218,7 @@ TEST(MissionEvaluate, ReadsTheRunFolderFiles) {
     f << "ply\nformat ascii 1.0\nelement vertex 2\nproperty int id\nproperty double x\nproperty double y\n"
          "property double z\nend_header\n7 1 2 3\n8 4 5 6\n";
   }
-  const auto b = readCloudPly(dir + "/ascii.ply");
+  const auto b = readCloudXyz(dir + "/ascii.ply");
   ASSERT_EQ(b.size(), 2u);
   EXPECT_EQ(b[1], Eigen::Vector3f(4, 5, 6));
   {  // PCD binary
@@ -232,7 +230,7 @@ TEST(MissionEvaluate, ReadsTheRunFolderFiles) {
       f.write(reinterpret_cast<const char*>(v), sizeof(v));
     }
   }
-  const auto c = readCloudPcd(dir + "/cloud.pcd");
+  const auto c = readCloudXyz(dir + "/cloud.pcd");
   ASSERT_EQ(c.size(), 3u);
   EXPECT_EQ(c[2], pts[2]);
   {  // truncated
@@ -241,7 +239,7 @@ TEST(MissionEvaluate, ReadsTheRunFolderFiles) {
          "property float z\nend_header\n0123";
   }
   try {
-    readCloudPly(dir + "/bad.ply");
+    readCloudXyz(dir + "/bad.ply");
     FAIL();
   } catch (const std::runtime_error& e) {
     EXPECT_NE(std::string(e.what()).find("truncated"), std::string::npos) << e.what();

@@ -17,7 +17,7 @@ namespace ra = robobim::ros_adapter;
 
 namespace {
 
-struct Run {
+struct SimRun {
   std::vector<VelodyneCloud> clouds;
   std::vector<NavScan> scans;
   std::vector<ImuSample> imu;
@@ -26,8 +26,8 @@ struct Run {
 };
 
 // single_room with the example true mounts, every sensor, truth points.
-Run run(Simulator& sim, double seconds) {
-  Run r;
+SimRun run(Simulator& sim, double seconds) {
+  SimRun r;
   SimOutputs o;
   o.velodyne = [&](const VelodyneCloud& c) { r.clouds.push_back(c); };
   o.nav_scan = [&](const NavScan& s) { r.scans.push_back(s); };
@@ -50,7 +50,7 @@ SimConfig config() {
 
 TEST(SimRos, CloudsArePackedXyzirtWithTheSimulatorsValues) {
   Simulator sim(config());
-  const Run r = run(sim, 0.25);
+  const SimRun r = run(sim, 0.25);
   ASSERT_FALSE(r.clouds.empty());
   const VelodyneCloud& c = r.clouds.back();
   ASSERT_GT(c.points.size(), 1000u);
@@ -93,7 +93,7 @@ TEST(SimRos, CloudsArePackedXyzirtWithTheSimulatorsValues) {
 
 TEST(SimRos, ScanImuOdometryAndGimbalMessages) {
   Simulator sim(config());
-  const Run r = run(sim, 1.0);
+  const SimRun r = run(sim, 1.0);
   ASSERT_FALSE(r.scans.empty());
   const NavScan& s = r.scans.back();
   const sensor_msgs::LaserScan scan = ra::toMsg(s, "nav_laser");

@@ -30,12 +30,13 @@ struct CloudFile {
 void writeCloudPly(const std::string& path, const CloudFile& cloud, const std::string& comment);
 void writeCloudPcd(const std::string& path, const CloudFile& cloud, const std::string& comment);
 
-// Reads binary PLY (.ply) or PCD (.pcd, by extension) with float32 x y z and
-// any further fields (intensity of any numeric type, time float or double,
-// ring of any integer type are kept). Throws std::runtime_error naming the
-// file: missing, not a PLY/PCD, ASCII or compressed data, no float x y z, a
-// header that claims more points than the file holds ("truncated") or bytes
-// after the announced points.
+// Reads PLY (.ply: binary little/big-endian or ascii) or PCD (.pcd: DATA
+// binary or ascii) by extension, with x y z and any further fields of any
+// numeric type (intensity, time (float or double) and ring are kept; other
+// tools' files too). Throws std::runtime_error naming the file: missing, not
+// a PLY/PCD, binary_compressed data, no x y z, a header that claims more
+// points than the file holds ("truncated") or bytes after the announced
+// points.
 CloudFile readCloudFile(const std::string& path);
 CloudFile readCloudPly(const std::string& path);
 CloudFile readCloudPcd(const std::string& path);

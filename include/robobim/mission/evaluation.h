@@ -96,10 +96,8 @@ struct EvaluationResult {
 EvaluationResult evaluateRun(const EvaluationInputs& in, const sim::World& world, const EvaluationConfig& c);
 
 // Readers of the run folder's files (throw std::runtime_error naming the file).
-// PLY: ascii or binary little/big endian, vertex x y z of any numeric type.
-std::vector<Eigen::Vector3f> readCloudPly(const std::string& path);
-// PCD: DATA ascii or binary (not binary_compressed), fields x y z.
-std::vector<Eigen::Vector3f> readCloudPcd(const std::string& path);
+// The cloud (PLY or PCD, any layout common/cloud_io.h reads): its x y z.
+std::vector<Eigen::Vector3f> readCloudXyz(const std::string& path);
 // TUM: "t x y z qx qy qz qw" per line, '#' comments.
 std::vector<TrajectorySample> readTum(const std::string& path);
 // Truth lines (YAML): lines: [{name, from: [x, y, z], to: [x, y, z], truth: m}]

@@ -3,7 +3,7 @@
 // mission's grid analysis uses, from the planner's footprint. The only file
 // of the mission that sees the planning module's types (library
 // robobim_mission_planning), so the planner's grid and pose types can change
-// without touching the mission cores.
+// without touching the mission cores (since issue 12 both share robobim::OccupancyGrid2D and Pose2).
 #pragma once
 
 #include "robobim/mission/goal_planner.h"

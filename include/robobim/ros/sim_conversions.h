@@ -9,7 +9,7 @@
 #include "robobim/sim/sim_node.h"
 #include "robobim/sim/simulator.h"
 
-#include <diagnostic_updater/diagnostic_status_wrapper.h>
+#include <diagnostic_updater/DiagnosticStatusWrapper.h>
 
 #include <nav_msgs/Odometry.h>
 #include <sensor_msgs/Imu.h>

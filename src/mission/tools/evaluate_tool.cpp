@@ -105,8 +105,8 @@ int main(int argc, char** argv) {
 
     EvaluationInputs in;
     const std::string ply = run + "/cloud.ply", pcd = run + "/cloud.pcd";
-    if (exists(ply)) in.cloud = readCloudPly(ply);
-    else if (exists(pcd)) in.cloud = readCloudPcd(pcd);
+    if (exists(ply)) in.cloud = readCloudXyz(ply);
+    else if (exists(pcd)) in.cloud = readCloudXyz(pcd);
     else throw std::runtime_error("no cloud.ply or cloud.pcd in '" + run + "'");
     if (exists(run + "/trajectory.tum")) in.trajectory = readTum(run + "/trajectory.tum");
     if (exists(run + "/trajectory_truth.tum")) in.truth = readTum(run + "/trajectory_truth.tum");
