@@ -12,6 +12,7 @@
 
 #include "gimbal_control.h"
 
+#include <gtest/gtest-spi.h>
 #include <gtest/gtest.h>
 #include <yaml-cpp/yaml.h>
 
