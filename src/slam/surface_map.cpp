@@ -27,7 +27,7 @@ bool SurfaceMap::line(const Eigen::Vector2d& q, Eigen::Vector2d* point, Eigen::V
   const int qi = static_cast<int>(std::floor(q.x() / cell_)), qj = static_cast<int>(std::floor(q.y() / cell_));
   double best = std::numeric_limits<double>::infinity();
   int bi = 0, bj = 0;
-  Eigen::Vector2d bp;
+  Eigen::Vector2d bp = Eigen::Vector2d::Zero();
   for (int dj = -reach; dj <= reach; ++dj)
     for (int di = -reach; di <= reach; ++di) {
       const Acc* a = find(qi + di, qj + dj);
