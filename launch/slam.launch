@@ -10,6 +10,7 @@
     state_file         a saved state to load at start ("" = start empty)
     localization_only  with state_file: localise on it, add nothing
     initial_x initial_y initial_yaw   base_link in map at start (localisation)
+    calibration        calibration.yaml of `robobim calibrate` ("" = nominal mounts, no time offsets)
     sim                true: also turn the simulator's identity map -> odom off
     bond               false: load without a bond
 -->
@@ -21,6 +22,7 @@
   <arg name="initial_x" default="0.0"/>
   <arg name="initial_y" default="0.0"/>
   <arg name="initial_yaw" default="0.0"/>
+  <arg name="calibration" default=""/>
   <arg name="sim" default="false"/>
   <arg name="bond" default="true"/>
 
@@ -33,6 +35,9 @@
   <node pkg="nodelet" type="nodelet" name="slam"
         args="load robobim/Slam $(arg manager_name) $(arg bond_flag)" output="screen">
     <rosparam command="load" file="$(arg config)"/>
+    <param name="calibration_file" value="$(arg calibration)"/>
+    <param name="urdf_file" value="$(find robobim)/urdf/robobim.urdf"/>
+    <param name="robot_config" value="$(find robobim)/config/robot.yaml"/>
     <param name="state_file" value="$(arg state_file)"/>
     <param name="localization_only" value="$(arg localization_only)"/>
     <param name="initial_x" value="$(arg initial_x)"/>

@@ -59,7 +59,10 @@ RouteCommand RouteFollower::update(const Pose2D& pose) {
   const double total = s_.back();
   const double to_goal = (path_.back() - p).norm();
   c.remaining = std::max(0.0, total - progress_);
-  if (done_ || to_goal < p_.goal_tolerance || (progress_ >= total - 1e-6 && c.remaining <= 0)) {
+  // Near the goal only counts on the last stretch: a loop route may pass its
+  // end point early (corridor_loop ends on its first leg).
+  const bool at_goal = to_goal < p_.goal_tolerance && c.remaining < p_.lookahead + p_.goal_tolerance;
+  if (done_ || at_goal || (progress_ >= total - 1e-6 && c.remaining <= 0)) {
     done_ = true;
     c.done = true;
     return c;

@@ -36,3 +36,7 @@ add_dependencies(robobim_slam_nodelet ${catkin_EXPORTED_TARGETS} ${PROJECT_NAME}
 install(TARGETS robobim_slam_nodelet
   ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION})
+
+if(CATKIN_ENABLE_TESTING)
+  robobim_add_rostest(test/integration/slam_sim.test DEPENDENCIES robobim_slam_nodelet TIMEOUT 240)
+endif()

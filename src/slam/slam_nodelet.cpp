@@ -33,6 +33,15 @@ namespace slam {
 class SlamNodelet : public nodelet::Nodelet {
  private:
   void onInit() override {
+    try {
+      init();
+    } catch (const std::exception& e) {  // the manager would only say "failed to load"
+      NODELET_FATAL("Slam: %s; not running", e.what());
+      throw;
+    }
+  }
+
+  void init() {
     ros::NodeHandle& nh = getNodeHandle();
     ros::NodeHandle& pnh = getPrivateNodeHandle();
     SlamConfig cfg;

@@ -214,6 +214,24 @@ TEST(SimRoute, BundledRoutesAreDrivenWithoutCollision) {
   }
 }
 
+TEST(SimRoute, ALoopRouteIsNotDoneWherePassingItsEndEarly) {
+  // corridor_loop's shape: the last waypoint lies on the first leg.
+  RouteFollowerParams p;
+  RouteFollower f({Eigen::Vector2d(10, 0), Eigen::Vector2d(10, 3), Eigen::Vector2d(0, 3), Eigen::Vector2d(0, 0),
+                   Eigen::Vector2d(5, 0)},
+                  p);
+  Pose2D pose;
+  for (pose.x = 0; pose.x < 9.0; pose.x += 0.05) ASSERT_FALSE(f.update(pose).done) << "at x = " << pose.x;
+  // Driven round the loop, it is done at the end.
+  for (const Eigen::Vector2d& q : {Eigen::Vector2d(10, 1.5), Eigen::Vector2d(5, 3), Eigen::Vector2d(0, 1.5),
+                                   Eigen::Vector2d(3, 0)}) {
+    pose.x = q.x(), pose.y = q.y();
+    EXPECT_FALSE(f.update(pose).done);
+  }
+  pose.x = 4.95, pose.y = 0;
+  EXPECT_TRUE(f.update(pose).done);
+}
+
 TEST(SimRoute, FollowerSlowsDownAndStopsAtTheGoal) {
   RouteFollowerParams p;
   RouteFollower f({Eigen::Vector2d(5, 0)}, p);
