@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
+#include <utility>
+#include <vector>
 
 namespace robobim {
 namespace sim {
@@ -37,8 +39,12 @@ RouteCommand RouteFollower::update(const Pose2D& pose) {
     started_ = true;
   }
   RouteCommand c;
-  // Project onto the path, never moving backwards along it (a route may
-  // pass near itself).
+  // Project onto the path, never moving backwards along it. A loop route
+  // passes near its own later legs (corridor_loop's last leg runs over its
+  // first one): a leg about as near as the nearest (within kTie) but more
+  // than kLap earlier along the path wins, or the route would jump a lap ahead.
+  constexpr double kTie = 0.3, kLap = 2.0;  // [m]
+  std::vector<std::pair<double, double>> candidates;  // (s, distance), increasing s
   double best = std::numeric_limits<double>::infinity(), best_s = progress_;
   for (size_t i = 1; i < path_.size(); ++i) {
     if (s_[i] < progress_ - 1e-9) continue;
@@ -49,11 +55,17 @@ RouteCommand RouteFollower::update(const Pose2D& pose) {
     const double s = s_[i - 1] + u * std::sqrt(len2);
     if (s < progress_) continue;
     const double dist = (a + u * d - p).norm();
+    candidates.emplace_back(s, dist);
     if (dist < best) {
       best = dist;
       best_s = s;
     }
   }
+  for (const auto& cand : candidates)
+    if (cand.first < best_s - kLap && cand.second <= best + kTie) {
+      best_s = cand.first;
+      break;
+    }
   progress_ = std::max(progress_, best_s);
   c.cross_track = std::isfinite(best) ? best : 0;
   const double total = s_.back();

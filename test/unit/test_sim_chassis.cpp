@@ -215,20 +215,33 @@ TEST(SimRoute, BundledRoutesAreDrivenWithoutCollision) {
 }
 
 TEST(SimRoute, ALoopRouteIsNotDoneWherePassingItsEndEarly) {
-  // corridor_loop's shape: the last waypoint lies on the first leg.
+  // corridor_loop's shape: the last leg runs 5 cm beside the first one, and
+  // the last waypoint lies beside it too. Driving the first leg 4 cm off
+  // it, the last leg is the nearer one, but it is a lap ahead.
   RouteFollowerParams p;
-  RouteFollower f({Eigen::Vector2d(10, 0), Eigen::Vector2d(10, 3), Eigen::Vector2d(0, 3), Eigen::Vector2d(0, 0),
-                   Eigen::Vector2d(5, 0)},
+  RouteFollower f({Eigen::Vector2d(10, 0), Eigen::Vector2d(10, 3), Eigen::Vector2d(0, 3), Eigen::Vector2d(0, 0.05),
+                   Eigen::Vector2d(5, 0.05)},
                   p);
   Pose2D pose;
-  for (pose.x = 0; pose.x < 9.0; pose.x += 0.05) ASSERT_FALSE(f.update(pose).done) << "at x = " << pose.x;
+  pose.y = 0.04;
+  for (pose.x = 0; pose.x < 9.0; pose.x += 0.05) {
+    const RouteCommand c = f.update(pose);
+    ASSERT_FALSE(c.done) << "at x = " << pose.x;
+    ASSERT_GT(c.remaining, 15.0) << "at x = " << pose.x;  // still on the first leg
+  }
   // Driven round the loop, it is done at the end.
-  for (const Eigen::Vector2d& q : {Eigen::Vector2d(10, 1.5), Eigen::Vector2d(5, 3), Eigen::Vector2d(0, 1.5),
-                                   Eigen::Vector2d(3, 0)}) {
-    pose.x = q.x(), pose.y = q.y();
+  for (double x = 9.0; x <= 10.0; x += 0.2) pose.x = x, pose.y = 0, f.update(pose);
+  for (double y = 0; y <= 3.0; y += 0.2) pose.x = 10, pose.y = y, f.update(pose);
+  for (double x = 10; x >= 0; x -= 0.2) pose.x = x, pose.y = 3, f.update(pose);
+  for (double y = 3; y >= 0.05; y -= 0.2) {
+    pose.x = 0, pose.y = y;
     EXPECT_FALSE(f.update(pose).done);
   }
-  pose.x = 4.95, pose.y = 0;
+  for (double x = 0; x < 4.8; x += 0.2) {
+    pose.x = x, pose.y = 0.05;
+    EXPECT_FALSE(f.update(pose).done);
+  }
+  pose.x = 4.95, pose.y = 0.05;
   EXPECT_TRUE(f.update(pose).done);
 }
 
