@@ -70,9 +70,12 @@ class SlamNodelet : public nodelet::Nodelet {
     local_pub_ = nh.advertise<nav_msgs::OccupancyGrid>("map_local", 1);
     loop_pub_ = nh.advertise<robobim::LoopClosure>("slam/loop_closure", 20, true);
     marker_pub_ = nh.advertise<visualization_msgs::MarkerArray>("slam/graph", 1);
-    scan_sub_ = nh.subscribe("nav_scan", 20, &SlamNodelet::onScan, this);
-    odom_sub_ = nh.subscribe("wheel_odom", 200, &SlamNodelet::onOdom, this);
-    imu_sub_ = nh.subscribe("imu/data", 1000, &SlamNodelet::onImu, this);
+    // Callbacks are serialised in arrival order; a loop search inside a scan's
+    // callback can take a second or two, so the queues hold ~20 s of input
+    // (a dropped odometry message would refuse the scans it covers).
+    scan_sub_ = nh.subscribe("nav_scan", 200, &SlamNodelet::onScan, this);
+    odom_sub_ = nh.subscribe("wheel_odom", 1000, &SlamNodelet::onOdom, this);
+    imu_sub_ = nh.subscribe("imu/data", 8000, &SlamNodelet::onImu, this);
     save_map_srv_ = pnh.advertiseService("save_map", &SlamNodelet::onSaveMap, this);
     save_state_srv_ = pnh.advertiseService("save_state", &SlamNodelet::onSaveState, this);
     load_state_srv_ = pnh.advertiseService("load_state", &SlamNodelet::onLoadState, this);
