@@ -130,7 +130,9 @@ TEST(CalibrationManoeuvre, ArcFigureIsTheSimDriveFigure) {
 // Why the manoeuvre follows one loop segment at a time: a pure-pursuit
 // follower given the whole multi-lap figure (as sim_drive.cpp does) projects
 // the robot onto the exit leg / a later pass at the crossing and ends the
-// drive within the first figure-eight.
+// drive early. (Since the follower prefers a leg a lap earlier when it is
+// about as near, issue 13's loop routes, it gets about half way instead of
+// ending within the first figure-eight; still far short.)
 TEST(CalibrationManoeuvre, WholeFigureFollowerCutsTheFigureShort) {
   sim::RouteFollower f(figureEight(0, 0, 2.0, 4), sim::RouteFollowerParams());
   sim::Pose2D p;
@@ -146,6 +148,6 @@ TEST(CalibrationManoeuvre, WholeFigureFollowerCutsTheFigureShort) {
     dist += c.v * dt;
   }
   // 4 figure-eights are 201 m; the whole-route follower stops far short.
-  EXPECT_LT(dist, 26.0);
+  EXPECT_LT(dist, 0.6 * 4 * 8 * M_PI * 2.0);
   std::printf("whole-figure follower: done after %.1f m of %.1f m\n", dist, 4 * 8 * M_PI * 2.0);
 }
