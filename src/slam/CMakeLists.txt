@@ -37,10 +37,6 @@ install(TARGETS robobim_slam_nodelet
   ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION})
 
-# Not registered yet: test/integration/slam_sim.test closes the loop (47
-# closures, position 5.7 cm from the truth, wheels 4.9 m off) but the yaw of
-# TF map -> base_link is 2.4 deg off the truth at the end while the
-# in-process benchmark's node poses are within 0.1 deg (docs/slam.md, "Open").
-# if(CATKIN_ENABLE_TESTING)
-#   robobim_add_rostest(test/integration/slam_sim.test DEPENDENCIES robobim_slam_nodelet TIMEOUT 240)
-# endif()
+if(CATKIN_ENABLE_TESTING)
+  robobim_add_rostest(test/integration/slam_sim.test DEPENDENCIES robobim_slam_nodelet TIMEOUT 240)
+endif()

@@ -112,7 +112,12 @@ class SlamSimTest(unittest.TestCase):
         self.wait(lambda: self.done, 160.0, "the end of the route")
         time.sleep(1.0)
         self.assertTrue(self.loops, "no loop closure on /slam/loop_closure")
-        self.assertTrue(any(l.near_earlier_pose for l in self.loops), "no closure near an earlier pose")
+        # Slam's queued scans may still be processed after the route's end
+        # (a loop search in a callback takes a while on a loaded machine).
+        self.wait(lambda: any(l.near_earlier_pose for l in self.loops), 30.0,
+                  "a closure near an earlier pose (distances: %s)" % ", ".join(
+                      "%.2f" % l.distance_to_earlier for l in self.loops[-10:]))
+        time.sleep(2.0)
         with self.lock:
             truth, odom = self.truth, self.odom
         est = self.slam_pose()
