@@ -53,6 +53,9 @@ include(cmake/robobim.cmake)
 
 # Only the package's own headers and Eigen for everyone; catkin's include
 # directories go to the ROS targets only (robobim_enforce_core_split below).
+# catkin's include directories go on ROS targets only (robobim_enforce_core_split
+# at the end), so that a ROS-free core cannot include ROS (issue 12).
+#catkin_lint: ignore unused_catkin_include_dirs
 include_directories(include)
 include_directories(SYSTEM ${EIGEN3_INCLUDE_DIRS})
 

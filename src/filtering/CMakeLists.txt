@@ -15,7 +15,7 @@ install(TARGETS robobim_filtering
   LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION})
 
 add_library(robobim_filtering_nodelet filter_chain_nodelet.cpp)
-target_link_libraries(robobim_filtering_nodelet robobim_filtering ${catkin_LIBRARIES})
+target_link_libraries(robobim_filtering_nodelet robobim_filtering robobim_ros ${catkin_LIBRARIES})
 add_dependencies(robobim_filtering_nodelet ${catkin_EXPORTED_TARGETS})
 install(TARGETS robobim_filtering_nodelet
   ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}

@@ -9,7 +9,7 @@ add_library(robobim_odometry
   gimbal_lidar_odometry.cpp
 )
 target_include_directories(robobim_odometry SYSTEM PRIVATE ${CERES_INCLUDE_DIRS})
-target_link_libraries(robobim_odometry PRIVATE Ceres::ceres)
+target_link_libraries(robobim_odometry PUBLIC robobim_common PRIVATE Ceres::ceres)
 install(TARGETS robobim_odometry
   ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION})

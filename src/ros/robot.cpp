@@ -4,6 +4,8 @@
 #include "robobim/common/geometry.h"
 
 #include <ros/console.h>
+#include <ros/names.h>
+#include <ros/ros.h>
 
 #include <stdexcept>
 
@@ -17,6 +19,22 @@ std::string LoadedRobot::describe() const {
   return s;
 }
 
+namespace {
+
+// `name` in `ns` or the nearest namespace above it (what NodeHandle::searchParam
+// is for; it found nothing from a standalone nodelet's handle in the root
+// namespace, robobim_ros 2026-12).
+bool findUpwards(std::string ns, const std::string& name, std::string* value) {
+  if (ns.empty()) ns = "/";
+  for (;;) {
+    if (ros::param::get(ros::names::append(ns, name), *value)) return true;
+    if (ns == "/") return false;
+    ns = ros::names::parentNamespace(ns);
+  }
+}
+
+}  // namespace
+
 LoadedRobot loadRobot(const ros::NodeHandle& nh, const ros::NodeHandle& pnh) {
   LoadedRobot r;
   std::string urdf_xml, urdf_file;
@@ -24,8 +42,20 @@ LoadedRobot loadRobot(const ros::NodeHandle& nh, const ros::NodeHandle& pnh) {
   // The robot_description in use (possibly a calibrated URDF) wins over the
   // file; it is searched up the namespace tree (a nodelet's handle lives in
   // its manager's namespace).
-  std::string key;
-  if (nh.searchParam("robot_description", key) && nh.getParam(key, urdf_xml) && !urdf_xml.empty()) {
+  // Without ~urdf_file, robot_description may still be on its way (another
+  // roslaunch, e.g. the simulator's, sets it while this one starts): wait up
+  // to ~robot_description_timeout [s, wall] for it.
+  double timeout = 5.0;
+  pnh.param("robot_description_timeout", timeout, timeout);
+  const ros::WallTime deadline = ros::WallTime::now() + ros::WallDuration(urdf_file.empty() ? timeout : 0.0);
+  bool found = false;
+  for (bool waited = false;; waited = true) {
+    found = findUpwards(nh.getNamespace(), "robot_description", &urdf_xml) && !urdf_xml.empty();
+    if (found || ros::WallTime::now() >= deadline || !ros::ok()) break;
+    if (!waited) ROS_INFO_STREAM(pnh.getNamespace() << ": waiting up to " << timeout << " s for robot_description");
+    ros::WallDuration(0.1).sleep();
+  }
+  if (found) {
     r.urdf_source = "robot_description";
   } else {
     if (urdf_file.empty())

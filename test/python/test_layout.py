@@ -56,7 +56,7 @@ ONE_DEFINITION = {
     "poseFromXyzRpy": r"^Eigen::Isometry3d poseFromXyzRpy\([^;]*\{",
     "wrapAngle": r"^(inline )?double wrap(Angle|Pi|)\(double a\)[^;]*\{",
     "sinc": r"^(inline )?double sinc\(double \w+\)[^;]*\{",
-    "urdf pose -> Eigen": r"^Eigen::Isometry3d (poseFromUrdf|toEigen|fromUrdf)\(const urdf::Pose&",
+    "urdf pose -> Eigen": r"^Eigen::Isometry3d (poseFromUrdf|toEigen|fromUrdf)\(const urdf::Pose&[^;]*\{",
     "LaserScan2D": r"^struct LaserScan2D\b",
     "OccupancyGrid type": r"^struct (OccupancyGrid2D|OccupancyGrid)\s*\{",
     "calibration.yaml parser": r"^(CalibrationFile|Calibration|TrueMounts) \w+::(parse|fromString)\(",

@@ -42,3 +42,35 @@ def test_nodelet_plugins_match_cmake_libraries():
         for cls in lib.findall("class"):
             assert cls.get("base_class_type") == "nodelet::Nodelet"
             assert cls.get("name").startswith("robobim/")
+
+
+def _devel_lib():
+    prefixes = ([os.environ["ROBOBIM_DEVEL"]] if os.environ.get("ROBOBIM_DEVEL") else [])
+    prefixes += [p for p in os.environ.get("CMAKE_PREFIX_PATH", "").split(":") if p]
+    prefixes.append(os.path.join(ROOT, ".ws", "devel"))
+    for p in prefixes:
+        lib = os.path.join(p, "lib")
+        if any(f.startswith("librobobim_") for f in (os.listdir(lib) if os.path.isdir(lib) else [])):
+            return lib
+    return None
+
+
+def test_every_library_resolves_its_robobim_symbols():
+    """A nodelet library that uses a RoboBIM library it does not link loads in
+    a manager that happens to hold that library already, and fails alone
+    (`nodelet standalone`, another launch order). ldd -r finds it."""
+    import pytest
+    lib = _devel_lib()
+    if lib is None:
+        pytest.skip("no built workspace")
+    env = dict(os.environ, LD_LIBRARY_PATH=lib + ":" + os.environ.get("LD_LIBRARY_PATH", ""))
+    bad = []
+    names = sorted(f for f in os.listdir(lib) if f.startswith("librobobim_") and f.endswith(".so"))
+    assert names
+    for name in names:
+        p = subprocess.run(["ldd", "-r", os.path.join(lib, name)], stdout=subprocess.PIPE,
+                           stderr=subprocess.STDOUT, text=True, env=env)
+        missing = [l for l in p.stdout.splitlines() if "undefined symbol" in l and "robobim" in l]
+        if missing:
+            bad.append("%s: %d undefined, e.g. %s" % (name, len(missing), missing[0].strip()))
+    assert not bad, "\n".join(bad)

@@ -27,6 +27,8 @@ struct LoadedRobot {
 };
 
 // Throws std::runtime_error naming the parameter or file that is missing or bad.
+// Without ~urdf_file it waits up to ~robot_description_timeout (5 s wall) for
+// robot_description to appear (another roslaunch may be setting it).
 // On success the model in use is published as the private parameter
 // ~robot_model {urdf, robot_config, calibration_file, mounts: {link: [x, y, z,
 // roll, pitch, yaw]}, footprint: [[x, y], ...]}, so a user (and the tests)
