@@ -8,6 +8,8 @@
 #include "robobim/sim/ray_caster.h"
 #include "robobim/sim/world.h"
 
+#include <Eigen/Eigenvalues>
+
 #include <algorithm>
 #include <atomic>
 #include <chrono>
@@ -177,25 +179,74 @@ double pathLength(const std::vector<TrajectorySample>& t) {
   return l;
 }
 
-// Measures a line from the cloud: the median position along the line of the
-// points near each end.
+// One end of a measurement line: the surface there, fitted as a plane to the
+// points within line_band of the line and line_end_window of the truth end,
+// intersected with the line. Returns the position along the line [m] (NaN
+// with too few points). The fit starts from the median position along the
+// line and is refitted (least squares) without the points farther than
+// three robust sigmas from the plane (a reveal, a corner, a stray return),
+// so the end is located to sigma / sqrt(points) from the whole patch, not
+// from the few points in a thin band around the line.
+double measureEnd(const std::vector<Vec3>& pts, const Vec3& d, int* used) {
+  *used = static_cast<int>(pts.size());
+  if (pts.size() < 5) return NAN;
+  Vec3 n = d;
+  std::vector<double> s(pts.size());
+  for (size_t k = 0; k < pts.size(); ++k) s[k] = pts[k].dot(d);
+  double offset = median(s);  // plane n . p = offset
+  std::vector<double> res(pts.size()), ares;
+  for (int iter = 0; iter < 4; ++iter) {
+    for (size_t k = 0; k < pts.size(); ++k) res[k] = n.dot(pts[k]) - offset;
+    ares.resize(res.size());
+    for (size_t k = 0; k < res.size(); ++k) ares[k] = std::abs(res[k]);
+    const double mad = median(ares);
+    const double keep = std::max(3.0 * 1.4826 * mad, 1e-4);
+    Vec3 c = Vec3::Zero();
+    size_t m = 0;
+    for (size_t k = 0; k < pts.size(); ++k)
+      if (std::abs(res[k]) <= keep) c += pts[k], ++m;
+    if (m < 5) break;
+    c /= static_cast<double>(m);
+    Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
+    for (size_t k = 0; k < pts.size(); ++k)
+      if (std::abs(res[k]) <= keep) cov += (pts[k] - c) * (pts[k] - c).transpose();
+    const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(cov);
+    Vec3 nn = es.eigenvectors().col(0);
+    if (nn.dot(d) < 0) nn = -nn;
+    // A patch too small or too thin across to define a normal: keep the line's.
+    if (es.eigenvalues()(1) > 1e-12 && nn.dot(d) > std::cos(45 * M_PI / 180)) n = nn;
+    offset = n.dot(c);
+    *used = static_cast<int>(m);
+  }
+  return offset / n.dot(d);
+}
+
+// Measures a line from the cloud: the distance between its two end surfaces
+// along it (measureEnd).
 void measure(MeasurementLine& l, const std::vector<Eigen::Vector3f>& cloud, const EvaluationConfig& c) {
   const Vec3 d = (l.to - l.from) / l.truth;
-  std::vector<double> sa, sb;
+  std::vector<Vec3> pa, pb;
   for (const auto& pf : cloud) {
     const Vec3 p = pf.cast<double>() - l.from;
     const double s = p.dot(d);
+    if (s < -c.line_end_window || s > l.truth + c.line_end_window) continue;
     if ((p - s * d).norm() > c.line_band) continue;
-    if (std::abs(s) <= c.line_end_window) sa.push_back(s);
-    else if (std::abs(s - l.truth) <= c.line_end_window) sb.push_back(s);
+    if (std::abs(s) <= c.line_end_window) pa.push_back(p);
+    else if (std::abs(s - l.truth) <= c.line_end_window) pb.push_back(p);
   }
-  l.points_from = static_cast<int>(sa.size());
-  l.points_to = static_cast<int>(sb.size());
-  if (sa.size() < 5 || sb.size() < 5) {
-    l.note = "too few points at an end (" + std::to_string(sa.size()) + " / " + std::to_string(sb.size()) + ")";
+  l.points_from = static_cast<int>(pa.size());
+  l.points_to = static_cast<int>(pb.size());
+  if (pa.size() < 5 || pb.size() < 5) {
+    l.note = "too few points at an end (" + std::to_string(pa.size()) + " / " + std::to_string(pb.size()) + ")";
     return;
   }
-  l.measured = median(sb) - median(sa);
+  int used_a = 0, used_b = 0;
+  const double sa = measureEnd(pa, d, &used_a), sb = measureEnd(pb, d, &used_b);
+  if (!std::isfinite(sa) || !std::isfinite(sb)) {
+    l.note = "no surface fits the points at an end";
+    return;
+  }
+  l.measured = sb - sa;
   l.error = l.measured - l.truth;
   l.error_pct = std::abs(l.error) / l.truth * 100.0;
 }

@@ -156,7 +156,8 @@ ExploreStep Explorer::followStep(double t, const Pose2& pose, double odometer, G
   out.kind = ExploreStep::Wait;
   out.phase = phase_;
   for (int p = 0; p < config_.proposals_per_step; ++p) {
-    const FollowProposal prop = follower_.propose(*analysis_, pose);
+    const FollowProposal prop =
+        follower_.propose(*analysis_, pose, [&planner](const Pose2& q) { return planner.isFree(q); });
     if (prop.status == FollowStatus::NoFreeSpace) {
       // At the very start this is a bad start pose; later a localisation problem.
       return finish(ExploreOutcome::NoFreeSpace, prop.message);

@@ -211,7 +211,7 @@ void WallFollower::reject(const std::string& reason) {
   }
 }
 
-FollowProposal WallFollower::propose(const GridAnalysis& a, const Pose2& pose) {
+FollowProposal WallFollower::propose(const GridAnalysis& a, const Pose2& pose, const PoseCheck& pose_free) {
   FollowProposal out;
   out.variant = variant_;
   const Eigen::Vector2d rp(pose.x, pose.y);
@@ -333,6 +333,26 @@ FollowProposal WallFollower::propose(const GridAnalysis& a, const Pose2& pose) {
   } else {
     out.candidates = {fwd};
   }
+  if (pose_free)
+    for (GoalCandidate& c : out.candidates) {
+      if (pose_free(c.pose)) continue;
+      // Back along the heading: the leading end of the footprint (the front
+      // driving forwards, the rear reversing) leaves the wall it overlaps.
+      const double sgn = c.reversing ? 1.0 : -1.0;
+      const Eigen::Vector2d dir(std::cos(c.pose.yaw), std::sin(c.pose.yaw)), g0(c.pose.x, c.pose.y);
+      const double room = std::min(config_.goal_slide, (g0 - rp).norm() - config_.min_goal_distance);
+      for (double s = 0.5 * res; s <= room + 1e-9; s += 0.5 * res) {
+        const Eigen::Vector2d q = g0 + sgn * s * dir;
+        Cell qc;
+        if (!a.cellOf(q, &qc) || !a.fits(qc)) continue;
+        const Pose2 qp(q.x(), q.y(), c.pose.yaw);
+        if (!pose_free(qp)) continue;
+        c.pose = qp;
+        c.reason += " (moved back " + std::to_string(static_cast<int>(std::lround(100 * s))) +
+                    " cm: the footprint reaches the wall)";
+        break;
+      }
+    }
   out.status = FollowStatus::Goal;
   std::ostringstream m;
   m.precision(3);

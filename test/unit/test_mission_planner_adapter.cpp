@@ -9,6 +9,8 @@
 #include "robobim/mission/planner_adapter.h"
 #include "robobim/planning/planner.h"
 
+#include <sstream>
+
 using namespace mission_test;
 
 namespace {
@@ -51,7 +53,10 @@ TEST(MissionPlannerAdapter, StatusCodesOfTheRealPlanner) {
 }
 
 // The dead end of test_mission_explore, now with Ackermann plans: the robot
-// drives into the 1.3 m alcove forwards and comes out reversing.
+// drives into the 1.3 m alcove forwards and comes out reversing. The goal at
+// the end of the alcove is the grid analysis' (a disk of the footprint's half
+// width); the chassis reaches 0.75 m ahead of base_link, so the follower moves
+// it back until the planner's footprint check passes (propose's pose_free).
 TEST(MissionPlannerAdapter, DeadEndWithTheRealPlanner) {
   OccupancyGrid2D g = makeGrid(10, 8);
   room(g, 0.5, 0.5, 9.5, 4.5);
@@ -67,13 +72,16 @@ TEST(MissionPlannerAdapter, DeadEndWithTheRealPlanner) {
   Pose2 pose(7.5, 3.3, M_PI);
   bool deep = false, reversed_out = false, continued = false;
   int plans = 0;
+  std::ostringstream trace;  // every plan, for the failure messages
   for (int step = 0; step < 16 && !continued; ++step) {
-    const FollowProposal p = f.propose(a, pose);
+    const FollowProposal p = f.propose(a, pose, [&planner](const Pose2& q) { return planner.isFree(q); });
     ASSERT_EQ(p.status, FollowStatus::Goal);
     bool moved = false;
     for (const GoalCandidate& c : p.candidates) {
       ++plans;
       const PlanAttempt r = planner.plan(pose, c.pose);
+      trace << "(" << pose.x << ", " << pose.y << ", " << pose.yaw << ") -> (" << c.pose.x << ", " << c.pose.y
+            << ", " << c.pose.yaw << ") " << c.reason << ": " << r.status << " " << r.message << "\n";
       if (!r.ok) continue;
       f.accept(c);
       deep |= c.dead_end && c.pose.y > 6.0;
@@ -88,7 +96,8 @@ TEST(MissionPlannerAdapter, DeadEndWithTheRealPlanner) {
     }
     if (!moved) f.reject("planner");
   }
-  EXPECT_TRUE(deep) << "never reached the end of the dead end";
-  EXPECT_TRUE(reversed_out) << "never backed out";
-  EXPECT_TRUE(continued) << "did not continue along the wall after the dead end (" << plans << " plans)";
+  EXPECT_TRUE(deep) << "never reached the end of the dead end:\n" << trace.str();
+  EXPECT_TRUE(reversed_out) << "never backed out:\n" << trace.str();
+  EXPECT_TRUE(continued) << "did not continue along the wall after the dead end (" << plans << " plans):\n"
+                         << trace.str();
 }

@@ -37,8 +37,9 @@ struct EvaluationConfig {
   double raster_z_max = 1.4;            // [m] the truth grid's slab (robot height)
   double outlier_distance = 0.25;       // [m] points farther from every surface are outliers
   double line_height = 1.2;             // [m] automatic measurement lines at this height
-  double line_band = 0.05;              // [m] points within this of a line measure it
-  double line_end_window = 0.15;        // [m] points within this of a truth end belong to it
+  double line_band = 0.25;              // [m] points within this of a line measure it (the patch of
+                                        // end surface a plane is fitted to)
+  double line_end_window = 0.15;        // [m] points within this of a truth end (along the line) belong to it
   double line_min_length = 1.0;         // [m]
   int max_lines = 12;
   int threads = 2;

@@ -13,6 +13,10 @@
 //    boundary: the goal is clipped at the end wall; the return leg is
 //    proposed with the robot's heading kept, i.e. reversing, while the
 //    passage is too narrow to turn in),
+//  - moves a goal whose footprint the planner refuses (the disk of the
+//    grid analysis is the footprint's half width; the chassis reaches
+//    further ahead and behind, e.g. against the end wall of a dead end) back
+//    along its heading until the planner's own footprint check passes,
 //  - adapts the wall distance and the look-ahead after each planning
 //    failure (Algorithm 3's Tolerance.update) and resets them on success,
 //  - skips a stretch of boundary it cannot reach after every variant failed
@@ -43,6 +47,8 @@ struct WallFollowerConfig {
   double reanchor_distance = 1.0;   // [m] how far a lost anchor is searched for
   double reverse_heading = 1.75;    // [rad] robot heading this far from the boundary's: also offer
                                     // (first, in a narrow passage) the goal with the heading kept
+  double goal_slide = 1.0;          // [m] at most this far a goal is moved back along its heading
+                                    // until the footprint check passes (propose's pose_free)
 };
 
 template <class V>
@@ -57,6 +63,7 @@ void forEachParameter(WallFollowerConfig& c, V&& v) {
   v("turn_diameter", c.turn_diameter);
   v("reanchor_distance", c.reanchor_distance);
   v("reverse_heading", c.reverse_heading);
+  v("goal_slide", c.goal_slide);
 }
 
 struct GoalCandidate {
@@ -91,9 +98,15 @@ class WallFollower {
   // robot_radius: what GridAnalysis uses (footprint half width + margin).
   WallFollower(const WallFollowerConfig& config, double robot_radius);
 
+  // The planner's footprint check of a pose (GoalPlanner::isFree).
+  using PoseCheck = std::function<bool(const Pose2&)>;
   // The next goal(s) from `pose` on the map `a`. Resumes along the boundary
   // from the last accepted goal (re-anchored if the map moved under it).
-  FollowProposal propose(const GridAnalysis& a, const Pose2& pose);
+  // With `pose_free`, a candidate whose footprint collides is moved back
+  // along its heading (towards where the robot comes from, at most
+  // goal_slide, never closer to the robot than min_goal_distance) to the
+  // first pose that passes; one that cannot be moved free stays as it is.
+  FollowProposal propose(const GridAnalysis& a, const Pose2& pose, const PoseCheck& pose_free = PoseCheck());
   // The caller planned (and will drive) to `c`: reset the adaptation and
   // continue from its anchor.
   void accept(const GoalCandidate& c);
