@@ -395,7 +395,6 @@ EvaluationResult evaluateRun(const EvaluationInputs& in, const sim::World& world
   pool.parallelFor(samples.size(), 256, [&](size_t b, size_t e) {
     for (size_t k = b; k < e; ++k) {
       const Sample& s = samples[k];
-      Cell cell;
       int I, J;
       {
         // Coarse viewpoint cell of the sample (may lie outside the grid).
@@ -403,28 +402,37 @@ EvaluationResult evaluateRun(const EvaluationInputs& in, const sim::World& world
         I = static_cast<int>(std::floor(gx / vf));
         J = static_cast<int>(std::floor(gy / vf));
       }
-      (void)cell;
       int tests = 0;
       bool vis = false;
-      for (int ring = 0; ring <= ring_max && !vis && tests < c.max_view_tests; ++ring)
-        for (int dj = -ring; dj <= ring && !vis && tests < c.max_view_tests; ++dj)
-          for (int di = -ring; di <= ring && !vis && tests < c.max_view_tests; ++di) {
-            if (std::max(std::abs(di), std::abs(dj)) != ring) continue;
-            const int ii = I + di, jj = J + dj;
-            if (ii < 0 || jj < 0 || ii >= vw || jj >= vh) continue;
+      // Rings of viewpoint cells around the sample's, nearest first; only
+      // the ring's perimeter, and no ring beyond the viewpoint grid.
+      const int ring_lim = std::min(ring_max, std::max({I, vw - 1 - I, J, vh - 1 - J}));
+      for (int ring = 0; ring <= ring_lim && !vis && tests < c.max_view_tests; ++ring)
+        for (int dj = -ring; dj <= ring && !vis && tests < c.max_view_tests; ++dj) {
+          const int jj = J + dj;
+          if (jj < 0 || jj >= vh) continue;
+          const int step = (std::abs(dj) == ring || ring == 0) ? 1 : 2 * ring;
+          for (int di = -ring; di <= ring && !vis && tests < c.max_view_tests; di += step) {
+            const int ii = I + di;
+            if (ii < 0 || ii >= vw) continue;
             const int v = vp_of[static_cast<size_t>(jj) * vw + ii];
             if (v < 0) continue;
-            const Vec3 d = s.p - viewpoints[v];
+            const Vec3 d = viewpoints[v] - s.p;
             const double dn = d.norm();
             if (dn > c.lidar_range || dn < c.lidar_min_range) continue;
             if (std::abs(d.dot(s.n)) / dn < cos_max) continue;
             ++tests;
+            // From the sample towards the viewpoint (the same segment, less
+            // the centimetre at the sample): an occluder next to the sample
+            // (the wall behind an outer face) ends the traversal at once.
+            const Vec3 u = d / dn;
             sim::Ray ray;
-            ray.origin = viewpoints[v].cast<float>();
-            ray.direction = (d / dn).cast<float>();
+            ray.origin = (s.p + 0.01 * u).cast<float>();
+            ray.direction = u.cast<float>();
             ray.t_max = static_cast<float>(dn - 0.01);
             if (!caster.cast(ray).hit()) vis = true;
           }
+        }
       observable[k] = vis;
       if (vis) covered[k] = hash.anyWithin(s.p, c.completeness_distance);
     }

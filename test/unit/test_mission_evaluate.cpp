@@ -51,16 +51,33 @@ std::vector<Eigen::Vector3f> sampleWorld(const sim::World& w, double density, do
   return out;
 }
 
+// Viewpoints 1 m apart (the tool: 0.5 m): the room is convex but for a
+// column and a table, and four times fewer viewpoints are four times fewer
+// rays for the surfaces nothing sees (the walls' outer faces), which keeps
+// this file in seconds.
 EvaluationConfig config() {
   EvaluationConfig c;
   c.lidar_height = 1.0;
   c.robot_radius = 0.36;
+  c.viewpoint_spacing = 1.0;
   return c;
 }
 
+// The cloud and, evaluated once for the tests that share it, the unchanged
+// cloud with the world's own 2D map.
 struct Fixture {
   sim::World world = sim::loadWorld(kWorld);
   std::vector<Eigen::Vector3f> cloud = sampleWorld(world, 6000, 0.005, 1);
+  OccupancyGrid2D map = sim::rasteriseWorld(world, world.mapFromWorld(), sim::RasterOptions());
+  EvaluationResult base = evaluate(world, cloud, map);
+  static EvaluationResult evaluate(const sim::World& w, const std::vector<Eigen::Vector3f>& cloud,
+                                   const OccupancyGrid2D& map) {
+    EvaluationInputs in;
+    in.cloud = cloud;
+    in.has_map = true;
+    in.map = map;
+    return evaluateRun(in, w, config());
+  }
 };
 
 Fixture& fixture() {
@@ -72,9 +89,7 @@ Fixture& fixture() {
 
 TEST(MissionEvaluate, AccuracyOfAKnownNoise) {
   const Fixture& f = fixture();
-  EvaluationInputs in;
-  in.cloud = f.cloud;
-  const EvaluationResult r = evaluateRun(in, f.world, config());
+  const EvaluationResult& r = f.base;
   EXPECT_EQ(r.points, f.cloud.size());
   EXPECT_EQ(r.outliers, 0u);
   // |N(0, 5 mm)|: median 0.674 sigma = 3.37 mm, p95 1.96 sigma = 9.8 mm (a little less near edges).
@@ -94,9 +109,7 @@ TEST(MissionEvaluate, AccuracyOfAKnownNoise) {
 
 TEST(MissionEvaluate, CompletenessSeesAMissingPatch) {
   const Fixture& f = fixture();
-  EvaluationInputs full;
-  full.cloud = f.cloud;
-  const EvaluationResult r0 = evaluateRun(full, f.world, config());
+  const EvaluationResult& r0 = f.base;
   // Remove a 1 x 1 m patch of the east wall's inner face (world x = 6, y 1..2, z 1..2).
   EvaluationInputs holed;
   const Eigen::Isometry3d m = f.world.mapFromWorld();
@@ -131,9 +144,9 @@ TEST(MissionEvaluate, MeasurementsSeeAScaleError) {
   EXPECT_TRUE(x_line && y_line) << r.table();
   EXPECT_NEAR(r.measurement_err_pct_max, 0.1, 0.02);
   // Unscaled: far below the thesis' 0.149 %.
-  EvaluationInputs exact;
-  exact.cloud = f.cloud;
-  EXPECT_LT(evaluateRun(exact, f.world, config()).measurement_err_pct_max, 0.02);
+  EXPECT_LT(f.base.measurement_err_pct_max, 0.02) << f.base.table();
+  ASSERT_EQ(f.base.lines.size(), r.lines.size());
+  for (const auto& l : f.base.lines) EXPECT_LT(l.error_pct, 0.02) << l.name;
 }
 
 TEST(MissionEvaluate, TruthLinesFromAFile) {
@@ -160,13 +173,11 @@ TEST(MissionEvaluate, TruthLinesFromAFile) {
 
 TEST(MissionEvaluate, ExploredShareAndTrajectories) {
   const Fixture& f = fixture();
-  sim::RasterOptions ro;
+  EXPECT_NEAR(f.base.explored_share, 1.0, 1e-9);  // the world's own map
   EvaluationInputs in;
   in.cloud = f.cloud;
   in.has_map = true;
-  in.map = sim::rasteriseWorld(f.world, f.world.mapFromWorld(), ro);
-  const double full = evaluateRun(in, f.world, config()).explored_share;
-  EXPECT_NEAR(full, 1.0, 1e-9);
+  in.map = f.map;
   // The east metre of the room unknown: world x 5..6 = map x 4..5.
   for (int j = 0; j < in.map.height; ++j)
     for (int i = 0; i < in.map.width; ++i) {
