@@ -158,6 +158,14 @@ struct Sample {
   sim::Surface label;
 };
 
+// A block of neighbouring samples of one triangle (samples[begin, end)), in
+// the parallelogram `corner` of the triangle's plane.
+struct Patch {
+  Vec3 corner[4];
+  int triangle;
+  size_t begin, end;
+};
+
 double median(std::vector<double> v) {
   if (v.empty()) return NAN;
   const size_t m = v.size() / 2;
@@ -365,8 +373,10 @@ EvaluationResult evaluateRun(const EvaluationInputs& in, const sim::World& world
         viewpoints.emplace_back(p.x(), p.y(), c.lidar_height);
       }
 
-  // Surface samples.
+  // Surface samples, in patches of about 0.25 m (blocks of the subdivision).
   std::vector<Sample> samples;
+  std::vector<Patch> patches;
+  const int block = std::max(1, static_cast<int>(std::lround(0.25 / c.sample_spacing)));
   for (size_t t = 0; t < mesh.size(); ++t) {
     const auto& tri = mesh.triangles[t];
     const Vec3 a = mesh.vertices[tri[0]].cast<double>(), b = mesh.vertices[tri[1]].cast<double>(),
@@ -376,15 +386,27 @@ EvaluationResult evaluateRun(const EvaluationInputs& in, const sim::World& world
     const Vec3 nrm = (b - a).cross(cc - a).normalized();
     const double lmax = std::max({(b - a).norm(), (cc - a).norm(), (cc - b).norm()});
     const int n = std::max(1, static_cast<int>(std::ceil(lmax / c.sample_spacing)));
-    std::vector<Vec3> pts;
-    for (int i = 0; i < n; ++i)
-      for (int j = 0; i + j < n; ++j) {
-        // Centroids of the sub-triangles of the n x n subdivision (upright ones).
-        const double u = (i + 1.0 / 3) / n, v = (j + 1.0 / 3) / n;
-        pts.push_back(a + u * (b - a) + v * (cc - a));
-        if (i + j + 1 < n) pts.push_back(a + ((i + 2.0 / 3) / n) * (b - a) + ((j + 2.0 / 3) / n) * (cc - a));
+    const double sample_area = area / (static_cast<double>(n) * n);  // n^2 sub-triangles
+    auto at = [&](double u, double v) { return Vec3(a + (u / n) * (b - a) + (v / n) * (cc - a)); };
+    for (int bi = 0; bi < n; bi += block)
+      for (int bj = 0; bi + bj < n; bj += block) {
+        Patch pa;
+        pa.triangle = static_cast<int>(t);
+        pa.begin = samples.size();
+        const int ei = std::min(n, bi + block), ej = std::min(n, bj + block);
+        pa.corner[0] = at(bi, bj);
+        pa.corner[1] = at(ei, bj);
+        pa.corner[2] = at(ei, ej);
+        pa.corner[3] = at(bi, ej);
+        for (int i = bi; i < ei; ++i)
+          for (int j = bj; j < ej && i + j < n; ++j) {
+            // Centroids of the sub-triangles of the n x n subdivision (upright and inverted).
+            samples.push_back({at(i + 1.0 / 3, j + 1.0 / 3), nrm, sample_area, mesh.labels[t]});
+            if (i + j + 1 < n) samples.push_back({at(i + 2.0 / 3, j + 2.0 / 3), nrm, sample_area, mesh.labels[t]});
+          }
+        pa.end = samples.size();
+        if (pa.end > pa.begin) patches.push_back(pa);
       }
-    for (const Vec3& p : pts) samples.push_back({p, nrm, area / pts.size(), mesh.labels[t]});
   }
   // Observable and covered, per sample.
   const sim::RayCaster caster(mesh);
@@ -392,8 +414,44 @@ EvaluationResult evaluateRun(const EvaluationInputs& in, const sim::World& world
   const double cos_max = std::cos(c.max_incidence_deg * M_PI / 180.0);
   const int ring_max = static_cast<int>(std::ceil(c.lidar_range / (vf * ga.resolution()))) + 1;
   std::vector<uint8_t> observable(samples.size(), 0), covered(samples.size(), 0);
-  pool.parallelFor(samples.size(), 256, [&](size_t b, size_t e) {
-    for (size_t k = b; k < e; ++k) {
+  // A patch is hidden from a viewpoint when the rays from its four corners
+  // to the viewpoint all hit the same triangle, with every corner at least
+  // 11 mm behind that triangle's plane: the patch's projection from the
+  // viewpoint onto the plane is the convex hull of the four hits, inside the
+  // triangle, so every sample's ray (less its first centimetre) crosses it.
+  // One test per patch and viewpoint instead of a ray per sample for the
+  // surfaces nothing sees (outer faces, wall tops); inconclusive: per sample.
+  auto patchHidden = [&](const Patch& pa, const Vec3& vp) {
+    int occluder = -1;
+    for (const Vec3& q : pa.corner) {
+      const Vec3 d = vp - q;
+      const double dn = d.norm();
+      if (dn < 0.05) return false;
+      sim::Ray ray;
+      ray.origin = (q + 0.005 * d / dn).cast<float>();
+      ray.direction = (d / dn).cast<float>();
+      ray.t_max = static_cast<float>(dn - 0.005);
+      const sim::RayHit h = caster.cast(ray);
+      if (!h.hit() || h.triangle == pa.triangle || (occluder >= 0 && h.triangle != occluder)) return false;
+      occluder = h.triangle;
+    }
+    const Vec3 on = caster.normal(occluder).cast<double>();
+    const Vec3 o = mesh.vertices[mesh.triangles[occluder][0]].cast<double>();
+    const double side_v = on.dot(vp - o);
+    for (const Vec3& q : pa.corner) {
+      const double side_q = on.dot(q - o);
+      if (side_q * side_v >= 0 || std::abs(side_q) < 0.011) return false;
+    }
+    return true;
+  };
+  pool.parallelFor(patches.size(), 8, [&](size_t pb, size_t pe) {
+    std::vector<int8_t> hidden(viewpoints.size(), -1);  // of the current patch: -1 not tested yet
+    std::vector<int> touched;
+    for (size_t pk = pb; pk < pe; ++pk) {
+    const Patch& pa = patches[pk];
+    for (int v : touched) hidden[v] = -1;
+    touched.clear();
+    for (size_t k = pa.begin; k < pa.end; ++k) {
       const Sample& s = samples[k];
       int I, J;
       {
@@ -422,6 +480,11 @@ EvaluationResult evaluateRun(const EvaluationInputs& in, const sim::World& world
             if (dn > c.lidar_range || dn < c.lidar_min_range) continue;
             if (std::abs(d.dot(s.n)) / dn < cos_max) continue;
             ++tests;
+            if (hidden[v] < 0) {
+              hidden[v] = patchHidden(pa, viewpoints[v]) ? 1 : 0;
+              touched.push_back(v);
+            }
+            if (hidden[v]) continue;
             // From the sample towards the viewpoint (the same segment, less
             // the centimetre at the sample): an occluder next to the sample
             // (the wall behind an outer face) ends the traversal at once.
@@ -435,6 +498,21 @@ EvaluationResult evaluateRun(const EvaluationInputs& in, const sim::World& world
         }
       observable[k] = vis;
       if (vis) covered[k] = hash.anyWithin(s.p, c.completeness_distance);
+      if (!vis && k == pa.begin) {
+        // The first sample sees nothing: when the whole patch is hidden from
+        // every viewpoint in range, so are its other samples.
+        bool all = true;
+        for (size_t v = 0; v < viewpoints.size() && all; ++v) {
+          if ((viewpoints[v] - s.p).norm() > c.lidar_range + 0.5) continue;
+          if (hidden[v] < 0) {
+            hidden[v] = patchHidden(pa, viewpoints[v]) ? 1 : 0;
+            touched.push_back(static_cast<int>(v));
+          }
+          all = hidden[v] == 1;
+        }
+        if (all) break;  // observable[] stays 0 for the rest of the patch
+      }
+    }
     }
   });
   for (size_t k = 0; k < samples.size(); ++k) {
