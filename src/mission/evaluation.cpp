@@ -127,11 +127,14 @@ class PointHash {
   }
   bool anyWithin(const Vec3& q, double r) const {
     const double r2 = r * r;
-    const int64_t c[3] = {cellOf(q.x()), cellOf(q.y()), cellOf(q.z())};
-    for (int dz = -1; dz <= 1; ++dz)
-      for (int dy = -1; dy <= 1; ++dy)
-        for (int dx = -1; dx <= 1; ++dx) {
-          auto it = ranges_.find(pack(c[0] + dx, c[1] + dy, c[2] + dz));
+    // Exactly the voxels the query's bounding box overlaps (2 x 2 x 2 at
+    // most with a voxel of 2 r).
+    const int64_t lo[3] = {cellOf(q.x() - r), cellOf(q.y() - r), cellOf(q.z() - r)};
+    const int64_t hi[3] = {cellOf(q.x() + r), cellOf(q.y() + r), cellOf(q.z() + r)};
+    for (int64_t z = lo[2]; z <= hi[2]; ++z)
+      for (int64_t y = lo[1]; y <= hi[1]; ++y)
+        for (int64_t x = lo[0]; x <= hi[0]; ++x) {
+          auto it = ranges_.find(pack(x, y, z));
           if (it == ranges_.end()) continue;
           for (uint32_t k = it->second.first; k < it->second.second; ++k)
             if ((pts_[order_[k]].cast<double>() - q).squaredNorm() <= r2) return true;
@@ -410,7 +413,7 @@ EvaluationResult evaluateRun(const EvaluationInputs& in, const sim::World& world
   }
   // Observable and covered, per sample.
   const sim::RayCaster caster(mesh);
-  const PointHash hash(in.cloud, std::max(c.completeness_distance, 0.01));
+  const PointHash hash(in.cloud, std::max(2 * c.completeness_distance, 0.01));
   const double cos_max = std::cos(c.max_incidence_deg * M_PI / 180.0);
   const int ring_max = static_cast<int>(std::ceil(c.lidar_range / (vf * ga.resolution()))) + 1;
   std::vector<uint8_t> observable(samples.size(), 0), covered(samples.size(), 0);

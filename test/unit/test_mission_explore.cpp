@@ -175,6 +175,68 @@ TEST(MissionFollower, EntersADeadEndAndBacksOut) {
   ASSERT_GE(after, 0) << "did not continue along the room after the dead end";
 }
 
+// The same dead end with a chassis that reaches 0.75 m ahead of base_link
+// (the grid analysis' disk is only its half width): the footprint check
+// refuses the goal at the end of the alcove, the follower moves it back
+// along its heading to the first pose the check passes — as deep as the
+// chassis fits, not short of it — and leaves goals that pass as they are.
+TEST(MissionFollower, MovesAGoalTheFootprintCheckRefusesBackAlongItsHeading) {
+  OccupancyGrid2D g = makeGrid(9, 8);
+  room(g, 0.5, 0.5, 8.5, 4.5);
+  fillRect(g, 4.0, 4.45, 5.2, 4.75, OccupancyGrid2D::kFree);
+  fillRect(g, 3.8, 4.5, 4.0, 7.7);
+  fillRect(g, 5.2, 4.5, 5.4, 7.7);
+  fillRect(g, 3.8, 7.5, 5.4, 7.7);
+  fillRect(g, 4.0, 4.5, 5.2, 7.5, OccupancyGrid2D::kFree);
+  const GridAnalysis a(g, kRobotRadius);
+  const double nose = 0.75 + 0.05 - kRobotRadius;  // disk centres from base_link to the nose
+  auto chassis_free = [&](const Pose2& q) {
+    for (double t = 0; t <= nose + 1e-9; t += 0.05) {
+      Cell c;
+      if (!a.cellOf({q.x + t * std::cos(q.yaw), q.y + t * std::sin(q.yaw)}, &c) || !a.fits(c)) return false;
+    }
+    return true;
+  };
+  int checks = 0;
+  auto counting = [&](const Pose2& q) { return ++checks, chassis_free(q); };
+  WallFollower f(WallFollowerConfig(), kRobotRadius), plain(WallFollowerConfig(), kRobotRadius);
+  Pose2 pose(7.0, 3.5, M_PI);
+  bool deep = false;
+  for (int step = 0; step < 12 && !deep; ++step) {
+    const FollowProposal p = f.propose(a, pose, counting);
+    const FollowProposal q = plain.propose(a, pose);
+    ASSERT_EQ(p.status, FollowStatus::Goal);
+    ASSERT_EQ(p.candidates.size(), q.candidates.size());
+    const GoalCandidate& c = p.candidates.front();
+    const GoalCandidate& d = q.candidates.front();
+    if (chassis_free(d.pose)) {
+      EXPECT_EQ(c.pose.x, d.pose.x);  // a goal that passes is not moved
+      EXPECT_EQ(c.pose.y, d.pose.y);
+    } else {
+      ASSERT_TRUE(chassis_free(c.pose)) << c.reason;
+      EXPECT_NEAR(c.pose.yaw, d.pose.yaw, 1e-12);
+      // Moved back along the heading (forwards: towards the robot), not sideways.
+      const double along = (d.pose.x - c.pose.x) * std::cos(d.pose.yaw) + (d.pose.y - c.pose.y) * std::sin(d.pose.yaw);
+      EXPECT_GT(along, 0) << c.reason;
+      EXPECT_NEAR(std::hypot(d.pose.x - c.pose.x, d.pose.y - c.pose.y), along, 1e-9);
+      // The first pose that passes: 2.5 cm less is refused.
+      EXPECT_FALSE(chassis_free(Pose2(c.pose.x + 0.025 * std::cos(c.pose.yaw), c.pose.y + 0.025 * std::sin(c.pose.yaw),
+                                      c.pose.yaw)));
+    }
+    if (c.dead_end && c.pose.y > 6.0) {
+      deep = true;
+      EXPECT_FALSE(chassis_free(d.pose)) << "the unmoved goal at the end of the alcove should collide";
+      // The nose 5 cm from the end wall's cells at most (grid rounding).
+      EXPECT_GT(c.pose.y + 0.75, 7.5 - 0.05 - 0.1);
+    }
+    f.accept(c);
+    plain.accept(d);
+    pose = c.pose;
+  }
+  EXPECT_TRUE(deep) << "never drove to the end of the dead end";
+  EXPECT_GT(checks, 0);
+}
+
 // Two rooms side by side; the wall between has a slit. 0.9 m: the footprint
 // (0.62 m + 2 x 0.05 m) passes with margin -> the follower goes through.
 // 0.45 m: treated as wall -> it stays in its room.
