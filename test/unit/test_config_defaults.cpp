@@ -31,10 +31,10 @@ const std::string kRoot = ROBOBIM_SOURCE_DIR;
 struct Override {
   std::string file, key, reason;
 };
-// Values a file sets on purpose to something else than the struct.
-const std::vector<Override> kOverrides = {
-    {"config/deskew.yaml", "lidar_config", "the launch file sets the path of config/sensors/vlp32c.yaml"},
-};
+// Values a file sets on purpose to something else than the struct (none
+// today: config/deskew.yaml leaves lidar_config "" as the struct does, the
+// launch files set the path). An entry must differ, or the test says so.
+const std::vector<Override> kOverrides = {};
 
 bool overridden(const std::string& file, const std::string& key) {
   for (const auto& o : kOverrides)
