@@ -396,7 +396,7 @@ class CalibrationDrive(unittest.TestCase):
         rc, out = run([tool("robobim_calibrate"), "--bag", bad, "--out", os.path.join(self.out, "bad")],
                       os.path.join(self.out, "bad.log"), timeout=120)
         self.assertEqual(rc, 1, out)
-        self.assertIn("/velodyne_points: no 'time' field", out)
+        self.assertIn("/velodyne_points: cloud has no 'time' field", out)
         self.assertIn("no joint named 'gimbal_joint'", out)
         self.assertIn("read 100 wheel odometry, 0 scans, 0 sweeps, 0 gimbal joint states", out)
         self.assertIn("skipped: 0 wheel, 0 scans, 20 sweeps, 10 joint states", out)

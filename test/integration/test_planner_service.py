@@ -151,6 +151,11 @@ class PlannerServiceTest(unittest.TestCase):
         bad.info = good.info
         bad.data = list(good.data[:100])  # truncated
         pub.publish(bad)
+        # /map has a queue of one (the latest map wins): let the node take the
+        # first bad map before the second replaces it.
+        self.assertIsNotNone(diags.wait(lambda d: any(
+            kv.key == "maps rejected" and int(kv.value) >= 1 for s in d.status for kv in s.values),
+            timeout=20), "diagnostics do not count the truncated map")
         tilted = OccupancyGrid()
         tilted.header.frame_id = "map"
         tilted.info.resolution = good.info.resolution
