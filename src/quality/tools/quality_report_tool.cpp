@@ -30,19 +30,14 @@ bool endsWith(const std::string& s, const std::string& e) {
 int main(int argc, char** argv) {
   std::string input, out, config = tools::sourceDir() + "/config/quality.yaml";
   try {
-    for (int i = 1; i < argc; ++i) {
-      const std::string a = argv[i];
-      auto next = [&]() -> std::string {
-        if (i + 1 >= argc) throw std::invalid_argument(a + " needs a value");
-        return argv[++i];
-      };
-      if (a == "-h" || a == "--help") {
+    for (cli::Args args(argc, argv); args.next();) {
+      if (args.help()) {
         usage(std::cout);
         return 0;
-      } else if (a == "--input") input = next();
-      else if (a == "--out") out = next();
-      else if (a == "--config") config = next();
-      else throw std::invalid_argument("unknown argument '" + a + "'");
+      } else if (args.is("--input")) input = args.value();
+      else if (args.is("--out")) out = args.value();
+      else if (args.is("--config")) config = args.value();
+      else args.unknown();
     }
     if (input.empty()) throw std::invalid_argument("--input is required");
     const quality::QualityConfig cfg = quality::loadQualityConfig(config);

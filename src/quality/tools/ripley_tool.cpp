@@ -22,21 +22,16 @@ int main(int argc, char** argv) {
   std::string input, window_s, radii_s, mode_s = "none";
   double area = 0;
   try {
-    for (int i = 1; i < argc; ++i) {
-      const std::string a = argv[i];
-      auto next = [&]() -> std::string {
-        if (i + 1 >= argc) throw std::invalid_argument(a + " needs a value");
-        return argv[++i];
-      };
-      if (a == "-h" || a == "--help") {
+    for (cli::Args args(argc, argv); args.next();) {
+      if (args.help()) {
         usage(std::cout);
         return 0;
-      } else if (a == "--input") input = next();
-      else if (a == "--window") window_s = next();
-      else if (a == "--radii") radii_s = next();
-      else if (a == "--mode") mode_s = next();
-      else if (a == "--area") area = tools::parseNumber(next(), "--area");
-      else throw std::invalid_argument("unknown argument '" + a + "'");
+      } else if (args.is("--input")) input = args.value();
+      else if (args.is("--window")) window_s = args.value();
+      else if (args.is("--radii")) radii_s = args.value();
+      else if (args.is("--mode")) mode_s = args.value();
+      else if (args.is("--area")) area = args.number();
+      else args.unknown();
     }
     if (input.empty() || window_s.empty() || radii_s.empty())
       throw std::invalid_argument("--input, --window and --radii are required");

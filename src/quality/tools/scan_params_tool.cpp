@@ -160,32 +160,27 @@ int main(int argc, char** argv) {
   double distance = -1, speed = -1, rate_deg = 0, hold_deg = 0, min_density = -1, max_tpm = -1;
   std::vector<double> sweep_deg = {-60, 60}, distances;
   try {
-    for (int i = 1; i < argc; ++i) {
-      const std::string a = argv[i];
-      auto next = [&]() -> std::string {
-        if (i + 1 >= argc) throw std::invalid_argument(a + " needs a value");
-        return argv[++i];
-      };
-      if (a == "-h" || a == "--help") {
+    for (cli::Args args(argc, argv); args.next();) {
+      if (args.help()) {
         usage(std::cout);
         return 0;
-      } else if (a == "--config") config = next();
-      else if (a == "--lidar") lidar_path = next();
-      else if (a == "--urdf") urdf = next();
-      else if (a == "--robot") robot_yaml = next();
-      else if (a == "--sweep") sweep = true;
-      else if (a == "--evaluate") evaluate = true;
-      else if (a == "--out") out_dir = next();
-      else if (a == "--points-out") points_out = next();
-      else if (a == "--distance") distance = tools::parseNumber(next(), a);
-      else if (a == "--distances") distances = tools::parseList(next(), a);
-      else if (a == "--speed") speed = tools::parseNumber(next(), a);
-      else if (a == "--rate-deg") rate_deg = tools::parseNumber(next(), a);
-      else if (a == "--hold-deg") hold_deg = tools::parseNumber(next(), a);
-      else if (a == "--sweep-deg") sweep_deg = tools::parseList(next(), a);
-      else if (a == "--min-density") min_density = tools::parseNumber(next(), a);
-      else if (a == "--max-time-per-metre") max_tpm = tools::parseNumber(next(), a);
-      else throw std::invalid_argument("unknown argument '" + a + "' (--help lists them)");
+      } else if (args.is("--config")) config = args.value();
+      else if (args.is("--lidar")) lidar_path = args.value();
+      else if (args.is("--urdf")) urdf = args.value();
+      else if (args.is("--robot")) robot_yaml = args.value();
+      else if (args.is("--sweep")) sweep = true;
+      else if (args.is("--evaluate")) evaluate = true;
+      else if (args.is("--out")) out_dir = args.value();
+      else if (args.is("--points-out")) points_out = args.value();
+      else if (args.is("--distance")) distance = args.number();
+      else if (args.is("--distances")) distances = args.list();
+      else if (args.is("--speed")) speed = args.number();
+      else if (args.is("--rate-deg")) rate_deg = args.number();
+      else if (args.is("--hold-deg")) hold_deg = args.number();
+      else if (args.is("--sweep-deg")) sweep_deg = args.list();
+      else if (args.is("--min-density")) min_density = args.number();
+      else if (args.is("--max-time-per-metre")) max_tpm = args.number();
+      else args.unknown(" (--help lists them)");
     }
     if (sweep_deg.size() != 2 || !(sweep_deg[1] > sweep_deg[0]))
       throw std::invalid_argument("--sweep-deg needs MIN,MAX with MAX > MIN");

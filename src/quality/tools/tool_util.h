@@ -1,5 +1,8 @@
-// Small helpers shared by the quality CLI tools (argument parsing, lists).
+// Small helpers shared by the quality CLI tools (source dir, JSON lists);
+// argument parsing is common/cli_args.h.
 #pragma once
+
+#include "robobim/common/cli_args.h"
 
 #include <cstdlib>
 #include <cstring>
@@ -12,26 +15,8 @@
 namespace robobim {
 namespace tools {
 
-inline std::vector<double> parseList(const std::string& s, const std::string& what) {
-  std::vector<double> out;
-  std::stringstream ss(s);
-  std::string item;
-  while (std::getline(ss, item, ',')) {
-    char* end = nullptr;
-    const double v = std::strtod(item.c_str(), &end);
-    if (item.empty() || end == item.c_str() || *end != '\0')
-      throw std::invalid_argument(what + ": '" + item + "' is not a number");
-    out.push_back(v);
-  }
-  if (out.empty()) throw std::invalid_argument(what + ": empty list");
-  return out;
-}
-
-inline double parseNumber(const std::string& s, const std::string& what) {
-  const auto v = parseList(s, what);
-  if (v.size() != 1) throw std::invalid_argument(what + ": expected one number, got '" + s + "'");
-  return v[0];
-}
+using cli::parseList;
+using cli::parseNumber;
 
 inline std::string sourceDir() {
   const char* env = std::getenv("ROBOBIM_ROOT");
