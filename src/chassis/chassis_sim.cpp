@@ -2,6 +2,7 @@
 
 #include "robobim/chassis/slcan.h"
 #include "robobim/common/geometry.h"
+#include "robobim/common/raw_pty.h"
 
 #include <fcntl.h>
 #include <poll.h>
@@ -34,22 +35,13 @@ ChassisSim::ChassisSim(const ProtocolProfile& profile, const ChassisParams& para
 ChassisSim::~ChassisSim() { stop(); }
 
 bool ChassisSim::openPty(std::string* error) {
-  int master = -1, slave = -1;
-  char name[256];
-  if (openpty(&master, &slave, name, nullptr, nullptr) != 0) {
-    *error = std::string("openpty: ") + std::strerror(errno);
-    return false;
-  }
-  termios tio;
-  tcgetattr(slave, &tio);
-  cfmakeraw(&tio);
-  tcsetattr(slave, TCSANOW, &tio);
+  RawPty pty;
+  if (!openRawPty(&pty, error)) return false;
   // Our copy of the slave stays open (never read): the master then sees
   // no hang-up while the driver reconnects, as a USB adapter stays plugged.
-  slave_copy_ = slave;
-  fcntl(master, F_SETFL, fcntl(master, F_GETFL) | O_NONBLOCK);
-  master_ = master;
-  slave_path_ = name;
+  slave_copy_ = pty.slave;
+  master_ = pty.master;
+  slave_path_ = pty.slave_path;
   if (!opt_.link.empty()) {
     const std::string tmp = opt_.link + ".tmp";
     ::unlink(tmp.c_str());

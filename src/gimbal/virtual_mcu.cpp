@@ -1,4 +1,5 @@
 #include "robobim/gimbal/virtual_mcu.h"
+#include "robobim/common/raw_pty.h"
 
 #include <fcntl.h>
 #include <pty.h>
@@ -38,23 +39,14 @@ VirtualMcu::~VirtualMcu() { stop(); }
 
 bool VirtualMcu::start(std::string* error) {
   stop();
-  int master = -1, slave = -1;
-  char name[256];
-  if (openpty(&master, &slave, name, nullptr, nullptr) != 0) {
-    *error = std::string("openpty: ") + std::strerror(errno);
-    return false;
-  }
-  termios tio;
-  tcgetattr(slave, &tio);
-  cfmakeraw(&tio);
-  tcsetattr(slave, TCSANOW, &tio);
+  RawPty pty;
+  if (!openRawPty(&pty, error)) return false;
   // the slave is opened by the driver; keeping our copy open would hide
   // the driver's close (and EOF) from nobody, but it keeps the pty alive
   // between driver reconnects, like a USB device that stays plugged in
-  ::close(slave);
-  fcntl(master, F_SETFL, fcntl(master, F_GETFL) | O_NONBLOCK);
-  master_fd_ = master;
-  slave_path_ = name;
+  ::close(pty.slave);
+  master_fd_ = pty.master;
+  slave_path_ = pty.slave_path;
 
   {
     std::lock_guard<std::mutex> lock(mutex_);

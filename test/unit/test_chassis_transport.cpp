@@ -4,6 +4,7 @@
 // socket layer. The real-socket test skips: this kernel has no AF_CAN.
 #include "robobim/chassis/slcan.h"
 #include "robobim/chassis/socketcan.h"
+#include "robobim/common/raw_pty.h"
 
 #include <fcntl.h>
 #include <linux/can.h>
@@ -90,16 +91,11 @@ struct FakeAdapter {
   int master = -1;
   std::string slave;
   FakeAdapter() {
-    int s;
-    char name[256];
-    EXPECT_EQ(openpty(&master, &s, name, nullptr, nullptr), 0);
-    termios tio;
-    tcgetattr(s, &tio);
-    cfmakeraw(&tio);
-    tcsetattr(s, TCSANOW, &tio);
-    ::close(s);
-    fcntl(master, F_SETFL, fcntl(master, F_GETFL) | O_NONBLOCK);
-    slave = name;
+    robobim::RawPty pty;
+    EXPECT_TRUE(robobim::openRawPty(&pty));
+    ::close(pty.slave);
+    master = pty.master;
+    slave = pty.slave_path;
   }
   ~FakeAdapter() {
     if (master >= 0) ::close(master);

@@ -21,6 +21,7 @@
 #include <thread>
 #include <vector>
 
+#include "robobim/common/raw_pty.h"
 #include "robobim/gimbal/gimbal_link.h"
 #include "robobim/gimbal/protocol.h"
 #include "robobim/gimbal/virtual_mcu.h"
@@ -223,16 +224,11 @@ struct ScriptedMcu {
   std::atomic<uint64_t> sent{0};
 
   bool start() {
-    int slave;
-    char name[256];
-    if (openpty(&master, &slave, name, nullptr, nullptr) != 0) return false;
-    termios tio;
-    tcgetattr(slave, &tio);
-    cfmakeraw(&tio);
-    tcsetattr(slave, TCSANOW, &tio);
-    ::close(slave);
-    fcntl(master, F_SETFL, fcntl(master, F_GETFL) | O_NONBLOCK);
-    path = name;
+    robobim::RawPty pty;
+    if (!robobim::openRawPty(&pty)) return false;
+    ::close(pty.slave);
+    master = pty.master;
+    path = pty.slave_path;
     t0 = now_s();
     run = true;
     thread = std::thread(&ScriptedMcu::loop, this);
