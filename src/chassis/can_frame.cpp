@@ -8,14 +8,12 @@
 namespace robobim {
 namespace chassis {
 
-namespace {
 int hexDigit(char c) {
   if (c >= '0' && c <= '9') return c - '0';
   if (c >= 'a' && c <= 'f') return c - 'a' + 10;
   if (c >= 'A' && c <= 'F') return c - 'A' + 10;
   return -1;
 }
-}  // namespace
 
 CanFrame CanFrame::make(uint32_t id, std::initializer_list<uint8_t> bytes, bool extended) {
   CanFrame f;

@@ -11,12 +11,6 @@ namespace chassis {
 namespace slcan {
 
 namespace {
-int hexDigit(char c) {
-  if (c >= '0' && c <= '9') return c - '0';
-  if (c >= 'a' && c <= 'f') return c - 'a' + 10;
-  if (c >= 'A' && c <= 'F') return c - 'A' + 10;
-  return -1;
-}
 bool hexValue(const std::string& s, size_t at, size_t n, uint32_t* v) {
   if (at + n > s.size()) return false;
   uint32_t x = 0;

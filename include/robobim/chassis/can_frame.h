@@ -41,5 +41,9 @@ std::string parseCandumpLine(const std::string& line, CandumpRecord* record);
 std::string parseCompactFrame(const std::string& text, CanFrame* frame);
 std::string formatCandumpLine(const CandumpRecord& record);
 
+// Value of one hex digit (either case), -1 if c is not one; shared by the
+// candump and SLCAN parsers.
+int hexDigit(char c);
+
 }  // namespace chassis
 }  // namespace robobim
