@@ -1,5 +1,7 @@
 #include "robobim/filtering/outlier_removal.h"
 
+#include "cell_hash.h"
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -17,15 +19,6 @@ inline std::int64_t cellIndex(float v, double inv) {
   std::int64_t i = static_cast<std::int64_t>(s);
   if (s < static_cast<double>(i)) --i;
   return i;
-}
-
-inline std::uint64_t hashTriple(std::int64_t x, std::int64_t y, std::int64_t z) {
-  std::uint64_t h = static_cast<std::uint64_t>(x) * 0x9E3779B97F4A7C15ull;
-  h ^= static_cast<std::uint64_t>(y) * 0xC2B2AE3D27D4EB4Full;
-  h ^= static_cast<std::uint64_t>(z) * 0x165667B19E3779F9ull;
-  h ^= h >> 31;
-  h *= 0xD6E8FEB86659FD93ull;
-  return h ^ (h >> 32);
 }
 
 // Sorted array of the k smallest values seen (ascending).
