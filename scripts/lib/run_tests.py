@@ -65,6 +65,18 @@ def run_logged(cmd, log_path, timeout, env=None, cwd=None):
             return None, True
 
 
+def check_exit(r, name, rc, timed_out, timeout, exit_msg, ok_codes=(0,), empty="no test cases ran"):
+    """The failures the result files cannot show, as case `name`: a timeout, an
+    exit code outside ok_codes with no failed case (exit_msg % rc), and, unless
+    empty is None, a run that reported no case at all (empty)."""
+    if timed_out:
+        r.fail(name, "timed out after %d s" % timeout)
+    elif rc not in ok_codes and r.failed == 0:
+        r.fail(name, exit_msg % rc)
+    elif empty is not None and r.passed + r.failed + r.skipped == 0:
+        r.fail(name, empty)
+
+
 def run_gtest(binary, timeout, outdir):
     name = os.path.basename(binary)
     r = Result(name, "gtest")
@@ -81,12 +93,7 @@ def run_gtest(binary, timeout, outdir):
     r.seconds = time.time() - t0
     if os.path.exists(xml):
         parse_junit(xml, r)
-    if timed_out:
-        r.fail(name, "timed out after %d s" % timeout)
-    elif rc != 0 and r.failed == 0:
-        r.fail(name, "exited with code %s (crash?)" % rc)
-    elif r.passed + r.failed + r.skipped == 0:
-        r.fail(name, "no test cases ran")
+    check_exit(r, name, rc, timed_out, timeout, "exited with code %s (crash?)")
     return r
 
 
@@ -115,12 +122,7 @@ def run_rostest(test_file, timeout, outdir, env):
                 r.fail(case, msg)
         if not unit:
             r.passed += summary.passed
-    if timed_out:
-        r.fail(name, "timed out after %d s" % timeout)
-    elif rc != 0 and r.failed == 0:
-        r.fail(name, "rostest exited with code %s" % rc)
-    elif r.passed + r.failed + r.skipped == 0:
-        r.fail(name, "no test cases ran")
+    check_exit(r, name, rc, timed_out, timeout, "rostest exited with code %s")
     return r
 
 
@@ -137,10 +139,8 @@ def run_pytest(root, outdir, env, timeout):
     r.seconds = time.time() - t0
     if os.path.exists(xml):
         parse_junit(xml, r)
-    if timed_out:
-        r.fail("pytest", "timed out after %d s" % timeout)
-    elif rc not in (0, 5) and r.failed == 0:
-        r.fail("pytest", "pytest exited with code %s" % rc)
+    # 5: no tests collected
+    check_exit(r, "pytest", rc, timed_out, timeout, "pytest exited with code %s", ok_codes=(0, 5), empty=None)
     return r
 
 
@@ -158,12 +158,8 @@ def run_firmware(root, outdir, env, timeout, jobs):
     r.seconds = time.time() - t0
     for x in sorted(glob.glob(os.path.join(res, "*.xml"))):
         parse_junit(x, r)
-    if timed_out:
-        r.fail("firmware", "timed out after %d s" % timeout)
-    elif rc != 0 and r.failed == 0:
-        r.fail("firmware", "make all test exited with code %s" % rc)
-    elif r.passed + r.failed + r.skipped == 0:
-        r.fail("firmware", "no firmware test results in %s" % res)
+    check_exit(r, "firmware", rc, timed_out, timeout, "make all test exited with code %s",
+               empty="no firmware test results in %s" % res)
     return r
 
 
