@@ -32,50 +32,16 @@ import tf2_ros
 import yaml
 from sensor_msgs.msg import JointState
 
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from transform_util import axis_angle, homogeneous, joint_origin, pose, tf_matrix  # noqa: E402
+
 PKG = "robobim"
 DEG = math.pi / 180
-
-
-def rpy_matrix(r, p, y):
-    cr, sr, cp, sp, cy, sy = math.cos(r), math.sin(r), math.cos(p), math.sin(p), math.cos(y), math.sin(y)
-    return np.array([[cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
-                     [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
-                     [-sp, cp * sr, cp * cr]])
 
 
 def rpy_of(m):
     return np.array([math.atan2(m[2, 1], m[2, 2]), -math.asin(max(-1.0, min(1.0, m[2, 0]))),
                      math.atan2(m[1, 0], m[0, 0])])
-
-
-def pose(xyz, rpy):
-    t = np.eye(4)
-    t[:3, :3] = rpy_matrix(*rpy)
-    t[:3, 3] = xyz
-    return t
-
-
-def axis_angle(axis, angle):
-    a = np.asarray(axis, float) / np.linalg.norm(axis)
-    k = np.array([[0, -a[2], a[1]], [a[2], 0, -a[0]], [-a[1], a[0], 0]])
-    r = np.eye(4)
-    r[:3, :3] = np.eye(3) + math.sin(angle) * k + (1 - math.cos(angle)) * k @ k
-    return r
-
-
-def quat_matrix(q):
-    x, y, z, w = q.x, q.y, q.z, q.w
-    return np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
-                     [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
-                     [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]])
-
-
-def tf_matrix(tf):
-    t = np.eye(4)
-    t[:3, :3] = quat_matrix(tf.transform.rotation)
-    tr = tf.transform.translation
-    t[:3, 3] = [tr.x, tr.y, tr.z]
-    return t
 
 
 class Urdf:
@@ -86,10 +52,7 @@ class Urdf:
         self.by_child = {j.find("child").get("link"): j for j in self.root.findall("joint")}
 
     def origin(self, child):
-        o = self.by_child[child].find("origin")
-        xyz = [float(v) for v in o.get("xyz", "0 0 0").split()] if o is not None else [0, 0, 0]
-        rpy = [float(v) for v in o.get("rpy", "0 0 0").split()] if o is not None else [0, 0, 0]
-        return np.array(xyz), np.array(rpy)
+        return joint_origin(self.by_child[child])
 
     def transform(self, child):
         return pose(*self.origin(child))
@@ -107,7 +70,7 @@ def lidar_pose(gimbal_base, zero, reading, nominal):
     reading, with the joint origin, axis and arm of the nominal URDF (the
     calibration's convention: joint angle = reading - zero offset)."""
     return (gimbal_base @ nominal.transform("gimbal_link") @
-            axis_angle(nominal.axis("gimbal_link"), reading - zero) @ nominal.transform("velodyne"))
+            homogeneous(axis_angle(nominal.axis("gimbal_link"), reading - zero)) @ nominal.transform("velodyne"))
 
 
 def tool(name):
@@ -265,7 +228,7 @@ class CalibrationDrive(unittest.TestCase):
         gb = mount_matrix(self.cal["gimbal_base"])
         for reading in [0.0, 0.35, -0.35]:
             got = (u.transform("gimbal_base") @ u.transform("gimbal_link") @
-                   axis_angle(u.axis("gimbal_link"), reading) @ u.transform("velodyne"))
+                   homogeneous(axis_angle(u.axis("gimbal_link"), reading)) @ u.transform("velodyne"))
             np.testing.assert_allclose(got, lidar_pose(gb, zero, reading, self.nominal), atol=1e-6)
 
     # ---------------------------------------------------------- accuracy --

@@ -2,6 +2,8 @@
 """description.launch: base_link -> velodyne exists and turns about the gimbal
 axis (read from robot_description, not assumed) by the commanded angle, to 1e-6."""
 import math
+import os
+import sys
 import unittest
 import xml.etree.ElementTree as ET
 
@@ -11,45 +13,14 @@ import rostest
 import tf2_ros
 from sensor_msgs.msg import JointState
 
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from transform_util import axis_angle, joint_origin, pose, tf_matrix  # noqa: E402
+
 PKG = "robobim"
 
 
-def rpy_matrix(r, p, y):
-    cr, sr, cp, sp, cy, sy = math.cos(r), math.sin(r), math.cos(p), math.sin(p), math.cos(y), math.sin(y)
-    return np.array([[cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
-                     [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
-                     [-sp, cp * sr, cp * cr]])
-
-
-def axis_angle(axis, angle):
-    a = np.asarray(axis, float) / np.linalg.norm(axis)
-    k = np.array([[0, -a[2], a[1]], [a[2], 0, -a[0]], [-a[1], a[0], 0]])
-    return np.eye(3) + math.sin(angle) * k + (1 - math.cos(angle)) * k @ k
-
-
 def origin(joint):
-    o = joint.find("origin")
-    xyz = [float(v) for v in (o.get("xyz", "0 0 0").split())] if o is not None else [0, 0, 0]
-    rpy = [float(v) for v in (o.get("rpy", "0 0 0").split())] if o is not None else [0, 0, 0]
-    t = np.eye(4)
-    t[:3, :3] = rpy_matrix(*rpy)
-    t[:3, 3] = xyz
-    return t
-
-
-def quat_matrix(q):
-    x, y, z, w = q.x, q.y, q.z, q.w
-    return np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
-                     [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
-                     [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]])
-
-
-def to_matrix(tf):
-    t = np.eye(4)
-    t[:3, :3] = quat_matrix(tf.transform.rotation)
-    tr = tf.transform.translation
-    t[:3, 3] = [tr.x, tr.y, tr.z]
-    return t
+    return pose(*joint_origin(joint))
 
 
 class DescriptionTf(unittest.TestCase):
@@ -105,7 +76,7 @@ class DescriptionTf(unittest.TestCase):
         base_T_gb = self.chain("base_link", "gimbal_base", 0.0)
         ref = None
         for angle in [0.0, 0.5, -1.2, 1.5707963, -0.25]:
-            got = to_matrix(self.command(angle))
+            got = tf_matrix(self.command(angle))
             expected = self.chain("base_link", "velodyne", angle)
             np.testing.assert_allclose(got, expected, atol=1e-6,
                                        err_msg="base_link->velodyne at %.4f rad" % angle)

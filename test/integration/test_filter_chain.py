@@ -21,6 +21,7 @@ from std_srvs.srv import Trigger
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from cloud_util import DTYPE, ClockDriver, make_cloud, read_cloud  # noqa: E402
+from transform_util import tf_matrix  # noqa: E402
 
 def gimbal_angle(t):
     """A smooth fast sweep: up to 2.4 rad/s, so the gimbal turns ~1.1 rad
@@ -32,21 +33,6 @@ def test_stamp(now):
     """A stamp >= 1 s in the past where the sweep rises through -0.3 rad."""
     k = math.floor((2.0 * (now - 1.0) + 0.25) / (2 * math.pi))
     return rospy.Time.from_sec((2 * math.pi * k - 0.25) / 2.0)
-
-
-def quat_matrix(q):
-    x, y, z, w = q.x, q.y, q.z, q.w
-    return np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
-                     [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
-                     [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]])
-
-
-def to_matrix(tf):
-    t = np.eye(4)
-    t[:3, :3] = quat_matrix(tf.transform.rotation)
-    tr = tf.transform.translation
-    t[:3, 3] = [tr.x, tr.y, tr.z]
-    return t
 
 
 class FilterChainTest(unittest.TestCase):
@@ -106,7 +92,7 @@ class FilterChainTest(unittest.TestCase):
         """velodyne <- chassis_link at stamp + t (the chassis turns about the gimbal axis as seen by the sensor)."""
         tf = self.buffer.lookup_transform("velodyne", "chassis_link", stamp + rospy.Duration(t),
                                           rospy.Duration(2.0))
-        return to_matrix(tf)
+        return tf_matrix(tf)
 
     def build_cloud(self, stamp):
         """Clusters of 27 points (2.5 cm apart: dense enough for the outlier
