@@ -322,16 +322,8 @@ int main(int argc, char** argv) {
       angle_lo = std::min(angle_lo, s.state.angle), angle_hi = std::max(angle_hi, s.state.angle);
   };
   o.nav_scan = [&](const sim::NavScan& s) {
-    LaserScan2D l;
-    l.stamp = s.stamp;
-    l.angle_min = s.angle_min;
-    l.angle_increment = s.angle_increment;
-    l.time_increment = s.time_increment;
-    l.range_min = s.range_min;
-    l.range_max = s.range_max;
-    l.ranges = s.ranges;
     const auto t0 = clock::now();
-    const odometry::NavOdometryResult r = nav_odo.process(l);
+    const odometry::NavOdometryResult r = nav_odo.process(s);
     nav.ms.push_back(cpu_ms(t0));
     if (!r.ok && nav.failed++ == 0) nav.first_failure = num(s.stamp) + " s: " + r.message;
     nav.t.push_back(s.true_time);

@@ -100,17 +100,7 @@ SimDriveResult runSimulatedCalibrationDrive(const SimDriveConfig& cfg, const Fro
   };
   o.wheel_odom = [&](const sim::WheelOdomSample& s) { fe.addWheel(s.stamp, s.pose.x, s.pose.y, s.pose.yaw); };
   o.joint_state = [&](const sim::GimbalSample& s) { fe.addGimbal(s.stamp, s.state.measured_angle); };
-  o.nav_scan = [&](const sim::NavScan& s) {
-    LaserScan2D l;
-    l.stamp = s.stamp;
-    l.angle_min = s.angle_min;
-    l.angle_increment = s.angle_increment;
-    l.time_increment = s.time_increment;
-    l.range_min = s.range_min;
-    l.range_max = s.range_max;
-    l.ranges = s.ranges;
-    fe.addNavScan(l);
-  };
+  o.nav_scan = [&](const sim::NavScan& s) { fe.addNavScan(s); };
   std::vector<Eigen::Vector4f> pts;
   o.velodyne = [&](const sim::VelodyneCloud& cl) {
     pts.clear();

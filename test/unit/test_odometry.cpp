@@ -83,23 +83,26 @@ Recording drive(double seconds, bool velodyne, const std::string& true_mounts = 
   return r;
 }
 
-LaserScan2D toScan(const sim::NavScan& s) {
-  LaserScan2D l;
-  l.stamp = s.stamp;
-  l.angle_min = s.angle_min;
-  l.angle_increment = s.angle_increment;
-  l.time_increment = s.time_increment;
-  l.range_min = s.range_min;
-  l.range_max = s.range_max;
-  l.ranges = s.ranges;
-  return l;
-}
-
 Eigen::Isometry3d planar(const Eigen::Vector3d& p) {
   Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
   T.linear() = Eigen::AngleAxisd(p.z(), Eigen::Vector3d::UnitZ()).toRotationMatrix();
   T.translation() = Eigen::Vector3d(p.x(), p.y(), 0);
   return T;
+}
+
+// The true sensor poses (base truth * mount) at the estimates' times t, and
+// the estimates paired with them. Samples whose true time is outside the
+// recorded truth (the last scan can end after the last truth sample) are
+// left out.
+void pairWithTruth(const std::vector<double>& t, const std::vector<Eigen::Isometry3d>& est_all, const Recording& r,
+                   const Eigen::Isometry3d& mount, std::vector<Eigen::Isometry3d>* truth,
+                   std::vector<Eigen::Isometry3d>* est) {
+  for (size_t k = 0; k < t.size(); ++k) {
+    Eigen::Isometry3d b;
+    if (r.truth.lookup(t[k], &b) != InterpStatus::Ok) continue;
+    truth->push_back(b * mount);
+    est->push_back(est_all[k]);
+  }
 }
 
 struct Rpe {
@@ -110,15 +113,8 @@ struct Rpe {
 
 Rpe relativeError(const std::vector<double>& t, const std::vector<Eigen::Isometry3d>& est_all,
                   const Recording& r, const Eigen::Isometry3d& mount) {
-  // Samples whose true time is outside the recorded truth (the last scan
-  // can end after the last truth sample) are left out.
   std::vector<Eigen::Isometry3d> truth, est;
-  for (size_t k = 0; k < t.size(); ++k) {
-    Eigen::Isometry3d b;
-    if (r.truth.lookup(t[k], &b) != InterpStatus::Ok) continue;
-    truth.push_back(b * mount);
-    est.push_back(est_all[k]);
-  }
+  pairWithTruth(t, est_all, r, mount, &truth, &est);
   EXPECT_GT(truth.size(), t.size() * 9 / 10) << "truth missing for most samples";
   if (truth.size() < 2) return Rpe{1e9, 1e9, 1e9, 0};
   Rpe e;
@@ -145,12 +141,7 @@ Rpe relativeError(const std::vector<double>& t, const std::vector<Eigen::Isometr
 double rpePercent(const std::vector<double>& t, const std::vector<Eigen::Isometry3d>& est_all, const Recording& r,
                   const Eigen::Isometry3d& mount, double delta, int* pairs) {
   std::vector<Eigen::Isometry3d> truth, est;
-  for (size_t k = 0; k < t.size(); ++k) {
-    Eigen::Isometry3d b;
-    if (r.truth.lookup(t[k], &b) != InterpStatus::Ok) continue;
-    truth.push_back(b * mount);
-    est.push_back(est_all[k]);
-  }
+  pairWithTruth(t, est_all, r, mount, &truth, &est);
   std::vector<double> dist(truth.size(), 0.0);
   for (size_t i = 1; i < truth.size(); ++i)
     dist[i] = dist[i - 1] + (truth[i].translation() - truth[i - 1].translation()).norm();
@@ -179,7 +170,7 @@ TEST(NavLidarOdometry, BeatsRawWheelOdometry) {
   std::vector<double> t;
   std::vector<Eigen::Isometry3d> est;
   for (const auto& s : r.scans) {
-    const NavOdometryResult res = odo.process(toScan(s));
+    const NavOdometryResult res = odo.process(s);
     EXPECT_TRUE(res.ok) << res.message;
     t.push_back(s.true_time);
     est.push_back(planar(res.pose));
@@ -204,7 +195,7 @@ TEST(NavLidarOdometry, TracksTheSimulatedDrive) {
   int failed = 0;
   std::string first_failure;
   for (const auto& s : r.scans) {
-    const NavOdometryResult res = odo.process(toScan(s));
+    const NavOdometryResult res = odo.process(s);
     if (!res.ok && failed++ == 0) first_failure = std::to_string(s.stamp) + ": " + res.message;
     t.push_back(s.true_time);
     est.push_back(planar(res.pose));
@@ -231,7 +222,7 @@ TEST(NavLidarOdometry, DISABLED_DriftsLessThan5cmOverTheDrive) {
   std::vector<double> t;
   std::vector<Eigen::Isometry3d> est;
   for (const auto& s : r.scans) {
-    const NavOdometryResult res = odo.process(toScan(s));
+    const NavOdometryResult res = odo.process(s);
     t.push_back(s.true_time);
     est.push_back(planar(res.pose));
   }
@@ -295,9 +286,9 @@ TEST(NavLidarOdometry, RejectsStaleAndEmptyScansWithoutLosingState) {
   const Recording r = drive(3.0, false);
   NavLidarOdometry odo;
   NavOdometryResult last;
-  for (const auto& s : r.scans) last = odo.process(toScan(s));
+  for (const auto& s : r.scans) last = odo.process(s);
   ASSERT_TRUE(last.ok);
-  LaserScan2D stale = toScan(r.scans.back());
+  LaserScan2D stale = r.scans.back();
   const NavOdometryResult a = odo.process(stale);
   EXPECT_FALSE(a.ok);
   EXPECT_NE(a.message.find("stamp"), std::string::npos) << a.message;
@@ -308,7 +299,7 @@ TEST(NavLidarOdometry, RejectsStaleAndEmptyScansWithoutLosingState) {
   EXPECT_FALSE(b.ok);
   EXPECT_NE(b.message.find("usable returns"), std::string::npos) << b.message;
   // The next good scan continues from where the odometry was.
-  LaserScan2D next = toScan(r.scans.back());
+  LaserScan2D next = r.scans.back();
   next.stamp += 0.2;
   const NavOdometryResult c = odo.process(next);
   EXPECT_TRUE(c.ok) << c.message;
