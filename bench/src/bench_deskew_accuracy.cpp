@@ -104,19 +104,6 @@ struct Accumulate {
     for (size_t i = 0; i < a.size(); ++i)
       if (a[i].allFinite() && truth[i].allFinite()) out->push_back((a[i] - truth[i]).norm());
   }
-  static PointErrorStats stats(std::vector<double>& d) {
-    PointErrorStats s;
-    s.n = d.size();
-    if (d.empty()) return s;
-    double sum = 0;
-    for (double e : d) sum += e * e;
-    s.rms = std::sqrt(sum / d.size());
-    const size_t k = std::min(d.size() - 1, static_cast<size_t>(std::ceil(0.99 * d.size())) - 1);
-    std::nth_element(d.begin(), d.begin() + k, d.end());
-    s.p99 = d[k];
-    s.max = *std::max_element(d.begin(), d.end());
-    return s;
-  }
 };
 
 void writeMatrix(std::ofstream& f, const Eigen::Isometry3d& T) {
@@ -387,13 +374,13 @@ RunResult run(const std::string& root, bool realistic, double seconds, const std
   r.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
   r.collisions = simulator.collisions();
   r.distance = simulator.distanceDriven();
-  r.ours = Accumulate::stats(acc.err_ours);
-  r.raw = Accumulate::stats(acc.err_raw);
-  r.ours_no_imu = Accumulate::stats(acc.err_no_imu);
-  r.base_only = Accumulate::stats(acc.err_base_only);
-  r.budget_odom = Accumulate::stats(acc.err_budget_odom);
-  r.budget_encoder = Accumulate::stats(acc.err_budget_encoder);
-  r.calibrated = Accumulate::stats(acc.err_calibrated);
+  r.ours = errorStats(&acc.err_ours);
+  r.raw = errorStats(&acc.err_raw);
+  r.ours_no_imu = errorStats(&acc.err_no_imu);
+  r.base_only = errorStats(&acc.err_base_only);
+  r.budget_odom = errorStats(&acc.err_budget_odom);
+  r.budget_encoder = errorStats(&acc.err_budget_encoder);
+  r.calibrated = errorStats(&acc.err_calibrated);
   r.gimbal_lag = lag_n ? lag_sum / lag_n : 0;
   r.wall_points = acc.wall_n;
   if (acc.wall_n) {

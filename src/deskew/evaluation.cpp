@@ -71,25 +71,29 @@ double planeRms(const std::vector<Eigen::Vector3d>& points, const std::vector<st
   return std::sqrt(std::max(0.0, es.eigenvalues()(0)) / static_cast<double>(n));
 }
 
-PointErrorStats pointErrors(const std::vector<Eigen::Vector3d>& a, const std::vector<Eigen::Vector3d>& b) {
+PointErrorStats errorStats(std::vector<double>* errors) {
+  std::vector<double>& d = *errors;
   PointErrorStats s;
-  std::vector<double> d;
-  d.reserve(std::min(a.size(), b.size()));
-  double sum = 0;
-  for (size_t i = 0; i < a.size() && i < b.size(); ++i) {
-    if (!a[i].allFinite() || !b[i].allFinite()) continue;
-    const double e = (a[i] - b[i]).norm();
-    d.push_back(e);
-    sum += e * e;
-  }
   s.n = d.size();
   if (d.empty()) return s;
+  double sum = 0;
+  for (double e : d) sum += e * e;
   s.rms = std::sqrt(sum / d.size());
   const size_t k = std::min(d.size() - 1, static_cast<size_t>(std::ceil(0.99 * d.size())) - 1);
   std::nth_element(d.begin(), d.begin() + k, d.end());
   s.p99 = d[k];
   s.max = *std::max_element(d.begin(), d.end());
   return s;
+}
+
+PointErrorStats pointErrors(const std::vector<Eigen::Vector3d>& a, const std::vector<Eigen::Vector3d>& b) {
+  std::vector<double> d;
+  d.reserve(std::min(a.size(), b.size()));
+  for (size_t i = 0; i < a.size() && i < b.size(); ++i) {
+    if (!a[i].allFinite() || !b[i].allFinite()) continue;
+    d.push_back((a[i] - b[i]).norm());
+  }
+  return errorStats(&d);
 }
 
 }  // namespace deskew

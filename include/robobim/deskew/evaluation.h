@@ -31,6 +31,8 @@ struct PointErrorStats {
   double rms = 0, p99 = 0, max = 0;
   size_t n = 0;
 };
+// RMS, 99th percentile and maximum of point errors [m]; reorders *errors.
+PointErrorStats errorStats(std::vector<double>* errors);
 // |a_i - b_i| over the pairs where both are finite.
 PointErrorStats pointErrors(const std::vector<Eigen::Vector3d>& a, const std::vector<Eigen::Vector3d>& b);
 
