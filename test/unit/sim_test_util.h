@@ -56,6 +56,27 @@ inline void drive(Simulator& sim, double v, double omega, double seconds) {
   }
 }
 
+// Gimbal commands: hold `a` [rad] (approached at `rate` rad/s, 0 = the
+// axis' limit), and sweep between lo and hi at `rate`.
+inline GimbalCommandData angleCommand(double a, double rate = 0, bool arm = false) {
+  GimbalCommandData c;
+  c.mode = GimbalCommandData::ANGLE;
+  c.angle = a;
+  c.velocity = rate;
+  c.arm = arm;
+  return c;
+}
+
+inline GimbalCommandData sweepCommand(double lo, double hi, double rate, bool arm = false) {
+  GimbalCommandData c;
+  c.mode = GimbalCommandData::SWEEP;
+  c.sweep_min = lo;
+  c.sweep_max = hi;
+  c.sweep_rate = rate;
+  c.arm = arm;
+  return c;
+}
+
 }  // namespace test
 }  // namespace sim
 }  // namespace robobim

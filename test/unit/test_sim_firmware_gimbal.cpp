@@ -43,23 +43,10 @@ FirmwareGimbalParams benchParams() {
   return p;
 }
 
-GimbalCommandData angle(double a, bool arm = false, double rate = 0) {
-  GimbalCommandData c;
-  c.mode = GimbalCommandData::ANGLE;
-  c.angle = a;
-  c.velocity = rate;
-  c.arm = arm;
-  return c;
-}
+GimbalCommandData angle(double a, bool arm = false, double rate = 0) { return test::angleCommand(a, rate, arm); }
 
 GimbalCommandData sweep(double lo, double hi, double rate, bool arm = false) {
-  GimbalCommandData c;
-  c.mode = GimbalCommandData::SWEEP;
-  c.sweep_min = lo;
-  c.sweep_max = hi;
-  c.sweep_rate = rate;
-  c.arm = arm;
-  return c;
+  return test::sweepCommand(lo, hi, rate, arm);
 }
 
 // Steps the axis as the simulator does (fixed step, default 0.5 ms).

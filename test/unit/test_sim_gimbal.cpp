@@ -5,6 +5,8 @@
 
 #include <gtest/gtest.h>
 
+#include "sim_test_util.h"
+
 #include <cmath>
 
 using namespace robobim;
@@ -17,22 +19,8 @@ GimbalAxisParams robotParams() {
   return gimbalAxisParamsFromRobot(RobotModel::loadDefault(kRoot));
 }
 
-GimbalCommandData sweep(double lo, double hi, double rate) {
-  GimbalCommandData c;
-  c.mode = GimbalCommandData::SWEEP;
-  c.sweep_min = lo;
-  c.sweep_max = hi;
-  c.sweep_rate = rate;
-  return c;
-}
-
-GimbalCommandData angle(double a, double rate = 0) {
-  GimbalCommandData c;
-  c.mode = GimbalCommandData::ANGLE;
-  c.angle = a;
-  c.velocity = rate;
-  return c;
-}
+GimbalCommandData sweep(double lo, double hi, double rate) { return test::sweepCommand(lo, hi, rate); }
+GimbalCommandData angle(double a, double rate = 0) { return test::angleCommand(a, rate); }
 
 struct Runner {
   GimbalAxisModel axis;
