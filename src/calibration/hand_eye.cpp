@@ -40,15 +40,22 @@ Eigen::Matrix3d projectToSO3(const Eigen::Matrix3d& M) {
   return svd.matrixU() * D * svd.matrixV().transpose();
 }
 
+// The common start of the solvers: the axis spread of the pairs, or false
+// (with the message) when there are too few of them.
+bool startSolution(const std::vector<MotionPair>& pairs, HandEyeSolution* sol) {
+  if (pairs.size() < 2) {
+    sol->message = "fewer than 2 motion pairs";
+    return false;
+  }
+  axisSpread(pairs, &sol->axis_spread_2, &sol->axis_spread_3);
+  return true;
+}
+
 }  // namespace
 
 HandEyeSolution solveHandEyeGeneral(const std::vector<MotionPair>& pairs) {
   HandEyeSolution sol;
-  if (pairs.size() < 2) {
-    sol.message = "fewer than 2 motion pairs";
-    return sol;
-  }
-  axisSpread(pairs, &sol.axis_spread_2, &sol.axis_spread_3);
+  if (!startSolution(pairs, &sol)) return sol;
   // Park & Martin: alpha = R_X beta for the rotation vectors; the least-squares
   // rotation is the orthogonal Procrustes solution of sum w alpha beta^T.
   Eigen::Matrix3d H = Eigen::Matrix3d::Zero();
@@ -75,11 +82,7 @@ HandEyeSolution solveHandEyeGeneral(const std::vector<MotionPair>& pairs) {
 HandEyeSolution solveHandEyePlanar(const std::vector<MotionPair>& pairs, double z,
                                    const std::vector<Eigen::Vector3d>& floor_normals) {
   HandEyeSolution sol;
-  if (pairs.size() < 2) {
-    sol.message = "fewer than 2 motion pairs";
-    return sol;
-  }
-  axisSpread(pairs, &sol.axis_spread_2, &sol.axis_spread_3);
+  if (!startSolution(pairs, &sol)) return sol;
   // Tilt: the base z axis in the sensor frame, from the floor normals when
   // there are some (far more precise), else from the signed rotation axes.
   Eigen::Vector3d up = Eigen::Vector3d::Zero();
@@ -297,6 +300,21 @@ bool solveGauge(const Eigen::Isometry3d& Q, const SensorGeometry& g, double targ
   if (found) *delta = best;
   return found;
 }
+
+// The split of Q = gimbal_base * O * Rot(a, -zero_offset) whose coordinate
+// `held` is `target` (solveGauge's root closest to `near`); not ok if none.
+GimbalSplit splitAtGauge(const Eigen::Isometry3d& Q, const SensorGeometry& g, double target, int held,
+                         double near) {
+  GimbalSplit out;
+  double delta = near;
+  if (!solveGauge(Q, g, target, held, near, &delta)) return out;
+  Eigen::Isometry3d T = Q;
+  T.rotate(Eigen::AngleAxisd(delta, g.gimbal_axis));
+  out.gimbal_base = T * g.gimbal_joint_origin.inverse();
+  out.zero_offset = delta;
+  out.ok = true;
+  return out;
+}
 }  // namespace
 
 GimbalSplit splitGimbalChain(const std::vector<std::pair<double, Eigen::Isometry3d>>& rp,
@@ -315,32 +333,15 @@ GimbalSplit splitGimbalChain(const std::vector<std::pair<double, Eigen::Isometry
   Eigen::Isometry3d Q = Eigen::Isometry3d::Identity();
   Q.linear() = projectToSO3(Rsum);
   Q.translation() = tsum / static_cast<double>(rp.size());
-  const double target = rpyFromRotation(prior.linear())[held - 3];
-  double delta = 0;
-  if (!solveGauge(Q, g, target, held, 0.0, &delta)) return out;
-  Eigen::Isometry3d T = Q;
-  T.rotate(Eigen::AngleAxisd(delta, g.gimbal_axis));
-  out.gimbal_base = T * g.gimbal_joint_origin.inverse();
-  out.zero_offset = delta;
-  out.ok = true;
-  return out;
+  return splitAtGauge(Q, g, rpyFromRotation(prior.linear())[held - 3], held, 0.0);
 }
 
 GimbalSplit equivalentGimbalGauge(const Eigen::Isometry3d& gimbal_base, double zero_offset,
                                   const SensorGeometry& g, const Eigen::Isometry3d& reference,
                                   int held) {
-  GimbalSplit out;
   Eigen::Isometry3d Q = gimbal_base * g.gimbal_joint_origin;
   Q.rotate(Eigen::AngleAxisd(-zero_offset, g.gimbal_axis));
-  const double target = rpyFromRotation(reference.linear())[held - 3];
-  double delta = zero_offset;
-  if (!solveGauge(Q, g, target, held, zero_offset, &delta)) return out;
-  Eigen::Isometry3d T = Q;
-  T.rotate(Eigen::AngleAxisd(delta, g.gimbal_axis));
-  out.gimbal_base = T * g.gimbal_joint_origin.inverse();
-  out.zero_offset = delta;
-  out.ok = true;
-  return out;
+  return splitAtGauge(Q, g, rpyFromRotation(reference.linear())[held - 3], held, zero_offset);
 }
 
 }  // namespace calibration

@@ -14,8 +14,12 @@
 
 #include <set>
 
+#include "calibration_test_util.h"
+
 using namespace robobim;
 using namespace robobim::calibration;
+using robobim::calibration::test::names;
+using robobim::calibration::test::unobservable;
 
 namespace {
 
@@ -24,19 +28,6 @@ struct Robot {
   SensorGeometry geometry = SensorGeometry::fromRobotModel(model);
   CalibrationParameters nominal = CalibrationParameters::fromRobotModel(model);
 };
-
-std::set<int> unobservable(const CalibrationResult& r) {
-  std::set<int> s;
-  for (int p = 0; p < kNumParams; ++p)
-    if (!r.estimates[p].observable) s.insert(p);
-  return s;
-}
-
-std::string names(const std::set<int>& s) {
-  std::string out;
-  for (int p : s) out += std::string(out.empty() ? "" : ", ") + paramName(p);
-  return out;
-}
 
 bool mentions(const std::vector<std::string>& v, const std::string& word) {
   for (const auto& s : v)

@@ -14,8 +14,12 @@
 #include <random>
 #include <set>
 
+#include "calibration_test_util.h"
+
 using namespace robobim;
 using namespace robobim::calibration;
+using robobim::calibration::test::names;
+using robobim::calibration::test::unobservable;
 
 namespace {
 
@@ -38,19 +42,6 @@ const SimDriveResult& drive() {
     return runSimulatedCalibrationDrive(c);
   }();
   return r;
-}
-
-std::set<int> unobservable(const CalibrationResult& r) {
-  std::set<int> s;
-  for (int p = 0; p < kNumParams; ++p)
-    if (!r.estimates[p].observable) s.insert(p);
-  return s;
-}
-
-std::string names(const std::set<int>& s) {
-  std::string out;
-  for (int p : s) out += std::string(out.empty() ? "" : ", ") + paramName(p);
-  return out;
 }
 
 }  // namespace
