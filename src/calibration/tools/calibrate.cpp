@@ -6,6 +6,7 @@
 #include "robobim/calibration/calibrator.h"
 #include "robobim/calibration/frontend.h"
 #include "robobim/calibration/sim_drive.h"
+#include "robobim/common/cli_args.h"
 #include "robobim/common/robot_model.h"
 #include "robobim/ros/conversions.h"
 #include "robobim/ros/point_cloud.h"
@@ -241,36 +242,31 @@ int main(int argc, char** argv) {
   std::ostringstream cmdline;
   for (int i = 0; i < argc; ++i) cmdline << (i ? " " : "") << argv[i];
   try {
-    for (int i = 1; i < argc; ++i) {
-      const std::string a = argv[i];
-      auto next = [&]() -> std::string {
-        if (i + 1 >= argc) throw std::invalid_argument(a + " needs a value");
-        return argv[++i];
-      };
-      if (a == "--bag") bag = next();
-      else if (a == "--sim") sim = true;
-      else if (a == "--out") out = next();
-      else if (a == "--urdf") urdf = next();
-      else if (a == "--world") world = next();
-      else if (a == "--true-mounts") true_mounts = next();
-      else if (a == "--duration") duration = std::stod(next());
-      else if (a == "--seed") seed = std::stoull(next());
-      else if (a == "--no-velodyne") velodyne = false;
-      else if (a == "--no-ground-plane") ground = false;
-      else if (a == "--no-time-offsets") time_offsets = false;
-      else if (a == "--no-wheel") wheel = false;
-      else if (a == "--init-only") init_only = true;
-      else if (a == "--verbose") verbose = true;
-      else if (a == "--wheel-topic") topics.wheel = next();
-      else if (a == "--scan-topic") topics.scan = next();
-      else if (a == "--cloud-topic") topics.cloud = next();
-      else if (a == "--gimbal-topic") topics.gimbal = next();
-      else if (a == "--gimbal-joint") topics.gimbal_joint = next();
-      else if (a == "-h" || a == "--help") {
+    for (cli::Args args(argc, argv); args.next();) {
+      if (args.is("--bag")) bag = args.value();
+      else if (args.is("--sim")) sim = true;
+      else if (args.is("--out")) out = args.value();
+      else if (args.is("--urdf")) urdf = args.value();
+      else if (args.is("--world")) world = args.value();
+      else if (args.is("--true-mounts")) true_mounts = args.value();
+      else if (args.is("--duration")) duration = std::stod(args.value());
+      else if (args.is("--seed")) seed = std::stoull(args.value());
+      else if (args.is("--no-velodyne")) velodyne = false;
+      else if (args.is("--no-ground-plane")) ground = false;
+      else if (args.is("--no-time-offsets")) time_offsets = false;
+      else if (args.is("--no-wheel")) wheel = false;
+      else if (args.is("--init-only")) init_only = true;
+      else if (args.is("--verbose")) verbose = true;
+      else if (args.is("--wheel-topic")) topics.wheel = args.value();
+      else if (args.is("--scan-topic")) topics.scan = args.value();
+      else if (args.is("--cloud-topic")) topics.cloud = args.value();
+      else if (args.is("--gimbal-topic")) topics.gimbal = args.value();
+      else if (args.is("--gimbal-joint")) topics.gimbal_joint = args.value();
+      else if (args.help()) {
         usage(std::cout);
         return 0;
       } else {
-        throw std::invalid_argument("unknown option " + a);
+        throw std::invalid_argument("unknown option " + args.arg());
       }
     }
     if (bag.empty() == !sim) throw std::invalid_argument("give exactly one of --bag FILE and --sim");
