@@ -106,14 +106,7 @@ class ChassisDriverNodelet : public nodelet::Nodelet {
 
     reconfigure_.reset(new dynamic_reconfigure::Server<robobim::ChassisConfig>(pnh));
     reconfigure_->setCallback([this](robobim::ChassisConfig& c, uint32_t) {
-      CommandLimits l;
-      l.max_speed = c.max_speed;
-      l.max_reverse_speed = c.max_reverse_speed;
-      l.max_acceleration = c.max_acceleration;
-      l.max_deceleration = c.max_deceleration;
-      l.max_steering_angle = c.max_steering_angle;
-      l.max_steering_rate = c.max_steering_rate;
-      const std::string r = driver_->setLimits(l);
+      const std::string r = driver_->setLimits(CommandLimits::fromFields(c));
       if (!r.empty()) NODELET_ERROR("ChassisDriver: limits refused: %s", r.c_str());
     });
 

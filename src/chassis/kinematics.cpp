@@ -44,16 +44,7 @@ Pose2 Kinematics::integrate(const Pose2& p, double v, double steering, double dt
 
 // ------------------------------------------------------------- CommandLimits --
 
-CommandLimits CommandLimits::fromParams(const ChassisParams& p) {
-  CommandLimits l;
-  l.max_speed = p.max_speed;
-  l.max_reverse_speed = p.max_reverse_speed;
-  l.max_acceleration = p.max_acceleration;
-  l.max_deceleration = p.max_deceleration;
-  l.max_steering_angle = p.max_steering_angle;
-  l.max_steering_rate = p.max_steering_rate;
-  return l;
-}
+CommandLimits CommandLimits::fromParams(const ChassisParams& p) { return fromFields(p); }
 
 CommandLimits CommandLimits::clampedTo(const CommandLimits& c) const {
   CommandLimits l;

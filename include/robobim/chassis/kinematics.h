@@ -64,6 +64,19 @@ struct CommandLimits {
   double max_acceleration = 0, max_deceleration = 0;     // [m/s^2]
   double max_steering_angle = 0, max_steering_rate = 0;  // [rad], [rad/s]
   static CommandLimits fromParams(const ChassisParams& p);
+  // From any struct with these six fields by name (ChassisParams, the
+  // dynamic_reconfigure ChassisConfig): the one list of the limits.
+  template <class Fields>
+  static CommandLimits fromFields(const Fields& f) {
+    CommandLimits l;
+    l.max_speed = f.max_speed;
+    l.max_reverse_speed = f.max_reverse_speed;
+    l.max_acceleration = f.max_acceleration;
+    l.max_deceleration = f.max_deceleration;
+    l.max_steering_angle = f.max_steering_angle;
+    l.max_steering_rate = f.max_steering_rate;
+    return l;
+  }
   // Each limit the smaller of this and `ceiling`; "" or what is invalid.
   CommandLimits clampedTo(const CommandLimits& ceiling) const;
   std::string check() const;
