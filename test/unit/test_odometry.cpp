@@ -94,8 +94,8 @@ Eigen::Isometry3d planar(const Eigen::Vector3d& p) {
 // the estimates paired with them. Samples whose true time is outside the
 // recorded truth (the last scan can end after the last truth sample) are
 // left out.
-void pairWithTruth(const std::vector<double>& t, const std::vector<Eigen::Isometry3d>& est_all, const Recording& r,
-                   const Eigen::Isometry3d& mount, std::vector<Eigen::Isometry3d>* truth,
+void pairWithTruth(const std::vector<double>& t, const std::vector<Eigen::Isometry3d>& est_all,
+                   const Recording& r, const Eigen::Isometry3d& mount, std::vector<Eigen::Isometry3d>* truth,
                    std::vector<Eigen::Isometry3d>* est) {
   for (size_t k = 0; k < t.size(); ++k) {
     Eigen::Isometry3d b;

@@ -43,7 +43,9 @@ FirmwareGimbalParams benchParams() {
   return p;
 }
 
-GimbalCommandData angle(double a, bool arm = false, double rate = 0) { return test::angleCommand(a, rate, arm); }
+GimbalCommandData angle(double a, bool arm = false, double rate = 0) {
+  return test::angleCommand(a, rate, arm);
+}
 
 GimbalCommandData sweep(double lo, double hi, double rate, bool arm = false) {
   return test::sweepCommand(lo, hi, rate, arm);
