@@ -248,7 +248,8 @@ void measure(MeasurementLine& l, const std::vector<Eigen::Vector3f>& cloud, cons
   l.points_from = static_cast<int>(pa.size());
   l.points_to = static_cast<int>(pb.size());
   if (pa.size() < 5 || pb.size() < 5) {
-    l.note = "too few points at an end (" + std::to_string(pa.size()) + " / " + std::to_string(pb.size()) + ")";
+    l.note =
+        "too few points at an end (" + std::to_string(pa.size()) + " / " + std::to_string(pb.size()) + ")";
     return;
   }
   int used_a = 0, used_b = 0;
@@ -405,7 +406,8 @@ EvaluationResult evaluateRun(const EvaluationInputs& in, const sim::World& world
           for (int j = bj; j < ej && i + j < n; ++j) {
             // Centroids of the sub-triangles of the n x n subdivision (upright and inverted).
             samples.push_back({at(i + 1.0 / 3, j + 1.0 / 3), nrm, sample_area, mesh.labels[t]});
-            if (i + j + 1 < n) samples.push_back({at(i + 2.0 / 3, j + 2.0 / 3), nrm, sample_area, mesh.labels[t]});
+            if (i + j + 1 < n)
+              samples.push_back({at(i + 2.0 / 3, j + 2.0 / 3), nrm, sample_area, mesh.labels[t]});
           }
         pa.end = samples.size();
         if (pa.end > pa.begin) patches.push_back(pa);
@@ -451,71 +453,72 @@ EvaluationResult evaluateRun(const EvaluationInputs& in, const sim::World& world
     std::vector<int8_t> hidden(viewpoints.size(), -1);  // of the current patch: -1 not tested yet
     std::vector<int> touched;
     for (size_t pk = pb; pk < pe; ++pk) {
-    const Patch& pa = patches[pk];
-    for (int v : touched) hidden[v] = -1;
-    touched.clear();
-    for (size_t k = pa.begin; k < pa.end; ++k) {
-      const Sample& s = samples[k];
-      int I, J;
-      {
-        // Coarse viewpoint cell of the sample (may lie outside the grid).
-        const double gx = (s.p.x() - truth.origin.x) / ga.resolution(), gy = (s.p.y() - truth.origin.y) / ga.resolution();
-        I = static_cast<int>(std::floor(gx / vf));
-        J = static_cast<int>(std::floor(gy / vf));
-      }
-      int tests = 0;
-      bool vis = false;
-      // Rings of viewpoint cells around the sample's, nearest first; only
-      // the ring's perimeter, and no ring beyond the viewpoint grid.
-      const int ring_lim = std::min(ring_max, std::max({I, vw - 1 - I, J, vh - 1 - J}));
-      for (int ring = 0; ring <= ring_lim && !vis && tests < c.max_view_tests; ++ring)
-        for (int dj = -ring; dj <= ring && !vis && tests < c.max_view_tests; ++dj) {
-          const int jj = J + dj;
-          if (jj < 0 || jj >= vh) continue;
-          const int step = (std::abs(dj) == ring || ring == 0) ? 1 : 2 * ring;
-          for (int di = -ring; di <= ring && !vis && tests < c.max_view_tests; di += step) {
-            const int ii = I + di;
-            if (ii < 0 || ii >= vw) continue;
-            const int v = vp_of[static_cast<size_t>(jj) * vw + ii];
-            if (v < 0) continue;
-            const Vec3 d = viewpoints[v] - s.p;
-            const double dn = d.norm();
-            if (dn > c.lidar_range || dn < c.lidar_min_range) continue;
-            if (std::abs(d.dot(s.n)) / dn < cos_max) continue;
-            ++tests;
+      const Patch& pa = patches[pk];
+      for (int v : touched) hidden[v] = -1;
+      touched.clear();
+      for (size_t k = pa.begin; k < pa.end; ++k) {
+        const Sample& s = samples[k];
+        int I, J;
+        {
+          // Coarse viewpoint cell of the sample (may lie outside the grid).
+          const double gx = (s.p.x() - truth.origin.x) / ga.resolution(),
+                       gy = (s.p.y() - truth.origin.y) / ga.resolution();
+          I = static_cast<int>(std::floor(gx / vf));
+          J = static_cast<int>(std::floor(gy / vf));
+        }
+        int tests = 0;
+        bool vis = false;
+        // Rings of viewpoint cells around the sample's, nearest first; only
+        // the ring's perimeter, and no ring beyond the viewpoint grid.
+        const int ring_lim = std::min(ring_max, std::max({I, vw - 1 - I, J, vh - 1 - J}));
+        for (int ring = 0; ring <= ring_lim && !vis && tests < c.max_view_tests; ++ring)
+          for (int dj = -ring; dj <= ring && !vis && tests < c.max_view_tests; ++dj) {
+            const int jj = J + dj;
+            if (jj < 0 || jj >= vh) continue;
+            const int step = (std::abs(dj) == ring || ring == 0) ? 1 : 2 * ring;
+            for (int di = -ring; di <= ring && !vis && tests < c.max_view_tests; di += step) {
+              const int ii = I + di;
+              if (ii < 0 || ii >= vw) continue;
+              const int v = vp_of[static_cast<size_t>(jj) * vw + ii];
+              if (v < 0) continue;
+              const Vec3 d = viewpoints[v] - s.p;
+              const double dn = d.norm();
+              if (dn > c.lidar_range || dn < c.lidar_min_range) continue;
+              if (std::abs(d.dot(s.n)) / dn < cos_max) continue;
+              ++tests;
+              if (hidden[v] < 0) {
+                hidden[v] = patchHidden(pa, viewpoints[v]) ? 1 : 0;
+                touched.push_back(v);
+              }
+              if (hidden[v]) continue;
+              // From the sample towards the viewpoint (the same segment, less
+              // the centimetre at the sample): an occluder next to the sample
+              // (the wall behind an outer face) ends the traversal at once.
+              const Vec3 u = d / dn;
+              sim::Ray ray;
+              ray.origin = (s.p + 0.01 * u).cast<float>();
+              ray.direction = u.cast<float>();
+              ray.t_max = static_cast<float>(dn - 0.01);
+              if (!caster.cast(ray).hit()) vis = true;
+            }
+          }
+        observable[k] = vis;
+        if (vis) covered[k] = hash.anyWithin(s.p, c.completeness_distance);
+        if (!vis && k == pa.begin) {
+          // The first sample sees nothing: when the whole patch is hidden from
+          // every viewpoint in range, so are its other samples.
+          bool all = true;
+          for (size_t v = 0; v < viewpoints.size() && all; ++v) {
+            if ((viewpoints[v] - s.p).norm() > c.lidar_range + 0.5) continue;
             if (hidden[v] < 0) {
               hidden[v] = patchHidden(pa, viewpoints[v]) ? 1 : 0;
-              touched.push_back(v);
+              touched.push_back(static_cast<int>(v));
             }
-            if (hidden[v]) continue;
-            // From the sample towards the viewpoint (the same segment, less
-            // the centimetre at the sample): an occluder next to the sample
-            // (the wall behind an outer face) ends the traversal at once.
-            const Vec3 u = d / dn;
-            sim::Ray ray;
-            ray.origin = (s.p + 0.01 * u).cast<float>();
-            ray.direction = u.cast<float>();
-            ray.t_max = static_cast<float>(dn - 0.01);
-            if (!caster.cast(ray).hit()) vis = true;
+            all = hidden[v] == 1;
           }
+          if (all) break;  // observable[] stays 0 for the rest of the patch
         }
-      observable[k] = vis;
-      if (vis) covered[k] = hash.anyWithin(s.p, c.completeness_distance);
-      if (!vis && k == pa.begin) {
-        // The first sample sees nothing: when the whole patch is hidden from
-        // every viewpoint in range, so are its other samples.
-        bool all = true;
-        for (size_t v = 0; v < viewpoints.size() && all; ++v) {
-          if ((viewpoints[v] - s.p).norm() > c.lidar_range + 0.5) continue;
-          if (hidden[v] < 0) {
-            hidden[v] = patchHidden(pa, viewpoints[v]) ? 1 : 0;
-            touched.push_back(static_cast<int>(v));
-          }
-          all = hidden[v] == 1;
-        }
-        if (all) break;  // observable[] stays 0 for the rest of the patch
       }
-    }
     }
   });
   for (size_t k = 0; k < samples.size(); ++k) {

@@ -216,12 +216,13 @@ TEST(MissionFollower, MovesAGoalTheFootprintCheckRefusesBackAlongItsHeading) {
       ASSERT_TRUE(chassis_free(c.pose)) << c.reason;
       EXPECT_NEAR(c.pose.yaw, d.pose.yaw, 1e-12);
       // Moved back along the heading (forwards: towards the robot), not sideways.
-      const double along = (d.pose.x - c.pose.x) * std::cos(d.pose.yaw) + (d.pose.y - c.pose.y) * std::sin(d.pose.yaw);
+      const double along =
+          (d.pose.x - c.pose.x) * std::cos(d.pose.yaw) + (d.pose.y - c.pose.y) * std::sin(d.pose.yaw);
       EXPECT_GT(along, 0) << c.reason;
       EXPECT_NEAR(std::hypot(d.pose.x - c.pose.x, d.pose.y - c.pose.y), along, 1e-9);
       // The first pose that passes: 2.5 cm less is refused.
-      EXPECT_FALSE(chassis_free(Pose2(c.pose.x + 0.025 * std::cos(c.pose.yaw), c.pose.y + 0.025 * std::sin(c.pose.yaw),
-                                      c.pose.yaw)));
+      EXPECT_FALSE(chassis_free(
+          Pose2(c.pose.x + 0.025 * std::cos(c.pose.yaw), c.pose.y + 0.025 * std::sin(c.pose.yaw), c.pose.yaw)));
     }
     if (c.dead_end && c.pose.y > 6.0) {
       deep = true;
