@@ -144,3 +144,55 @@ def test_bim_cli_from_a_model_and_its_errors(tmp_path):
                        stderr=subprocess.PIPE, text=True)
     assert p.returncode == 1 and "extractor" in p.stderr
     assert os.listdir(empty) == []
+
+
+def _report_run(run, cloud_fields):
+    import test_bim_export
+    run.mkdir()
+    test_bim_export.make_run(run, n=3000, fields=cloud_fields)
+    (run / "model.json").write_text(json.dumps(MODEL))
+    (run / "report.json").write_text(json.dumps({"ok": True, "world": "w", "cloud": {"points": 3000}}))
+    p = subprocess.run([BIM, str(run), "--model", str(run / "model.json"), "--export", "--report",
+                        str(run / "report.json")], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                       timeout=300)
+    return p, json.loads((run / "report.json").read_text())
+
+
+def test_demo_step_reports_every_output(tmp_path):
+    """scripts/demo's last step (bim --export --report): report.json keeps the
+    run's keys and gains the steps' outcomes and the paths of the outputs."""
+    p, rep = _report_run(tmp_path / "run", ("x", "y", "z", "intensity", "time", "ring"))
+    assert p.returncode == 0, p.stderr
+    assert rep["ok"] is True and rep["world"] == "w" and rep["cloud"] == {"points": 3000}
+    assert rep["survey_export"]["ok"] and rep["survey_export"]["files"]["las"]["points"] == 3000
+    assert rep["survey_export"]["files"]["e57"]["points"] == 3000
+    assert rep["bim"]["ok"] and rep["bim"]["ifc"]["valid"]
+    for name in ("cloud.las", "cloud.e57", "model.json", "model.ifc", "plan.svg", "plan.png"):
+        assert rep["outputs"][name] == str(tmp_path / "run" / name)
+        assert (tmp_path / "run" / name).stat().st_size > 100
+
+
+def test_a_failed_export_is_reported_and_keeps_the_cloud(tmp_path):
+    """A cloud without time cannot become LAS/E57: the report says so, the
+    model is still made, the run's cloud and own result stay as they were."""
+    run = tmp_path / "run"
+    p, rep = _report_run(run, ("x", "y", "z", "intensity"))
+    assert p.returncode == 1
+    assert rep["ok"] is True  # the run's own result
+    assert rep["survey_export"]["ok"] is False and "time" in rep["survey_export"]["error"]
+    assert rep["bim"]["ok"] is True
+    assert rep["outputs"]["cloud.las"] is None and rep["outputs"]["cloud.e57"] is None
+    assert rep["outputs"]["model.ifc"] == str(run / "model.ifc")
+    assert not (run / "cloud.las").exists() and not (run / "cloud.e57").exists()
+    assert (run / "cloud.ply").stat().st_size > 3000 * 16
+    assert not [n for n in os.listdir(run) if ".tmp-" in n]
+
+
+def test_an_unreadable_report_is_not_replaced(tmp_path):
+    run = tmp_path / "run"
+    _report_run(run, ("x", "y", "z", "intensity", "time"))
+    (run / "report.json").write_text("{not json")
+    p = subprocess.run([BIM, str(run), "--model", str(run / "model.json"), "--report", str(run / "report.json")],
+                       stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, timeout=300)
+    assert "cannot update" in p.stderr
+    assert (run / "report.json").read_text() == "{not json"

@@ -5,8 +5,9 @@ RUN_DIR/model.json), then writes RUN_DIR/model.ifc (IFC4, IfcOpenShell,
 validated) and the floor plan RUN_DIR/plan.svg + plan.png. With --export it
 first writes the survey formats too (cloud.las, cloud.e57: robobim export).
 With --report FILE the outcome of each step (files, seconds, or the error)
-is merged into that report.json under "survey_export" and "bim" (scripts/demo
-does this at the end of every run; the report's own "ok" is left alone).
+is merged into that report.json under "survey_export" and "bim", and
+"outputs" lists the files written (null: missing; scripts/demo does this at
+the end of every run; the report's own "ok", the run's, is left alone).
 Prints one JSON summary line; exit 1 with 'error: ...' on bad input."""
 import argparse
 import json
@@ -34,11 +35,33 @@ def main(argv=None):
     ap.add_argument("--laz", action="store_true", help="with --export: cloud.laz too")
     ap.add_argument("--report", help="merge the outcome into this report.json")
     a = ap.parse_args(argv)
-    rc = 0
-    if a.export:
-        rc |= _step(a, "survey_export", _export)
-    rc |= _step(a, "bim", run)
-    return rc
+    failed = set()
+    if a.export and _step(a, "survey_export", _export):
+        failed |= {"cloud.las", "cloud.laz", "cloud.e57"}
+    if _step(a, "bim", run):
+        failed |= {"model.json", "model.ifc", "plan.svg", "plan.png"}
+    if a.report:
+        _merge_report(a.report, "outputs", _outputs(a, failed))
+    return 1 if failed else 0
+
+
+# The files a run leaves beside report.json (docs/bim.md): name -> path, or
+# null when its step failed or it is missing (the step's entry says why).
+OUTPUTS = ("cloud.las", "cloud.laz", "cloud.e57", "model.json", "model.ifc", "plan.svg", "plan.png")
+
+
+def _outputs(a, failed):
+    out_dir = a.out_dir or a.run_dir
+    skip = set() if a.export else {"cloud.las", "cloud.laz", "cloud.e57"}
+    skip |= set() if a.laz else {"cloud.laz"}
+    skip |= {"model.ifc"} if a.no_ifc else set()
+    skip |= {"plan.svg", "plan.png"} if a.no_plan else set()
+    names = [n for n in OUTPUTS if n not in skip]
+    res = {}
+    for n in names:
+        p = os.path.join(out_dir, n)
+        res[n] = p if n not in failed and os.path.isfile(p) and os.path.getsize(p) > 0 else None
+    return res
 
 
 def _export(a):
@@ -70,11 +93,17 @@ def _step(a, key, fn):
 
 def _merge_report(path, key, entry):
     from .atomic import write_text
-    try:
-        with open(path) as f:
-            report = json.load(f)
-    except (OSError, ValueError):
-        report = {}
+    report = {}
+    if os.path.exists(path):  # never replace a report it cannot read
+        try:
+            with open(path) as f:
+                report = json.load(f)
+        except (OSError, ValueError) as e:
+            print("error: cannot update '%s': %s" % (path, e), file=sys.stderr)
+            return
+        if not isinstance(report, dict):
+            print("error: cannot update '%s': not a JSON object" % path, file=sys.stderr)
+            return
     report[key] = entry
     try:
         write_text(path, json.dumps(report, indent=1) + "\n")
