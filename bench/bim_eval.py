@@ -160,7 +160,7 @@ def cloudcompare(run):
     return out
 
 
-def evaluate(name, run, truth, tools_env):
+def evaluate(name, run, truth, tools_env, bim_set=()):
     out = {"world": name}
     cloud = read_cloud(os.path.join(run, "cloud.ply"))
     out["points"] = len(cloud)
@@ -172,7 +172,10 @@ def evaluate(name, run, truth, tools_env):
         raise RuntimeError("export failed on %s: %s" % (name, open(os.path.join(run, "bench_export.log")).read()[-500:]))
     out.update(roundtrip(run, cloud))
     t0 = time.time()
-    rc = sh([os.path.join(ROOT, "scripts", "robobim"), "bim", run], os.path.join(run, "bench_bim.log"), env=tools_env)
+    cmd = [os.path.join(ROOT, "scripts", "robobim"), "bim", run]
+    for kv in bim_set:
+        cmd += ["--set", kv]
+    rc = sh(cmd, os.path.join(run, "bench_bim.log"), env=tools_env)
     out["bim_s"] = time.time() - t0
     if rc != 0:
         raise RuntimeError("bim failed on %s: %s" % (name, open(os.path.join(run, "bench_bim.log")).read()[-500:]))
@@ -240,6 +243,8 @@ def main():
     ap.add_argument("--quick", action="store_true", help="single_room only")
     ap.add_argument("--rerun", action="store_true", help="drive the demo runs again")
     ap.add_argument("--world", action="append", help="only these worlds (names)")
+    ap.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
+                    help="extraction parameter for robobim bim (BimParams), e.g. opening_edge_density=1")
     a = ap.parse_args()
     os.makedirs(os.path.join(RESULTS, "runs"), exist_ok=True)
     tools_env = dict(os.environ)
@@ -258,7 +263,7 @@ def main():
         try:
             run, cached, secs = ensure_run(name, world, text, a.rerun, None)
             print("[bench bim] %s: %s" % (name, "cached run" if cached else "scanned in %.0f s" % secs), file=sys.stderr)
-            rows.append(evaluate(name, run, Truth(world), tools_env))
+            rows.append(evaluate(name, run, Truth(world), tools_env, a.set))
         except Exception as e:  # one world failing must not hide the others
             skipped[name] = "error: %s" % e
             print("[bench bim] %s: %s" % (name, e), file=sys.stderr)
@@ -287,6 +292,7 @@ def main():
                   r["columns_truth"], json.dumps(r["cloudcompare"])))
     summary = {
         "worlds": [r["world"] for r in rows],
+        "parameters": a.set,
         "skipped": skipped,
         "walls_recall_min": mn(rows, "walls_recall"),
         "walls_recall_all_min": mn(rows, "walls_recall_all"),

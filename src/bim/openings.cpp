@@ -11,6 +11,7 @@
 #include <cstdint>
 #include <cstdlib>
 #include <fstream>
+#include <limits>
 #include <sstream>
 #include <unordered_set>
 
@@ -54,6 +55,12 @@ bool VisibilityMap::free(const Eigen::Vector3d& a, const Eigen::Vector3d& b) con
 }
 
 namespace {
+
+double median(std::vector<double> v) {
+  if (v.empty()) return std::numeric_limits<double>::quiet_NaN();
+  std::nth_element(v.begin(), v.begin() + static_cast<long>(v.size() / 2), v.end());
+  return v[v.size() / 2];
+}
 
 constexpr double kEdgeSolid = 0.30;   // [m] of wall beside a hole's cells searched for the edge
 constexpr double kEdgeRef = 0.16;     // [m] the outer part of that: the density reference
@@ -198,30 +205,58 @@ std::vector<Opening> findOpenings(const std::vector<Eigen::Vector3f>& points, co
       for (int a = amin; a <= amax; ++a) seen += state[static_cast<size_t>(b) * nu + a] == 1;
     const double fill = static_cast<double>(seen) / ((amax - amin + 1) * (bmax - bmin + 1));
     if (fill < params.min_hole_fill) continue;
-    // Refine the edges on the face's points: along each side the position
-    // where the point density drops to half the wall's (the 50 % crossing of
-    // a 1 cm profile; unbiased by noise that scatters points into the hole,
-    // unlike the innermost point).
-    std::vector<double> lv, rv, tv, bv;
+    // Refine the edges on the face's points. Default: per row / column the
+    // innermost point beside the hole, the median over rows / columns.
+    // opening_edge_density: along each side the position where the point
+    // density falls off from the wall's beside it (densityEdge).
     const double zr0 = bottom + c, zr1 = top - c, sr0 = left + c, sr1 = right - c;
-    for (const auto& p : sz) {
-      const double s = p.x(), z = p.y();
-      if (z > zr0 && z < zr1) {
-        if (s < left + kEdgeSearch && s > left - kEdgeSolid) lv.push_back(s - left);
-        if (s > right - kEdgeSearch && s < right + kEdgeSolid) rv.push_back(right - s);
-      }
-      if (s > sr0 && s < sr1) {
-        if (z > top - kEdgeSearch && z < top + kEdgeSolid) tv.push_back(top - z);
-        if (z < bottom + kEdgeSearch && z > bottom - kEdgeSolid) bv.push_back(z - bottom);
-      }
-    }
-    double e;
-    if (densityEdge(lv, &e)) left += e;
-    if (densityEdge(rv, &e)) right -= e;
-    if (densityEdge(tv, &e)) top -= e;
     const bool door = bottom <= z0 + params.door_floor_gap;
+    if (params.opening_edge_density) {
+      std::vector<double> lv, rv, tv, bv;
+      for (const auto& p : sz) {
+        const double s = p.x(), z = p.y();
+        if (z > zr0 && z < zr1) {
+          if (s < left + kEdgeSearch && s > left - kEdgeSolid) lv.push_back(s - left);
+          if (s > right - kEdgeSearch && s < right + kEdgeSolid) rv.push_back(right - s);
+        }
+        if (s > sr0 && s < sr1) {
+          if (z > top - kEdgeSearch && z < top + kEdgeSolid) tv.push_back(top - z);
+          if (z < bottom + kEdgeSearch && z > bottom - kEdgeSolid) bv.push_back(z - bottom);
+        }
+      }
+      double e;
+      if (densityEdge(lv, &e)) left += e;
+      if (densityEdge(rv, &e)) right -= e;
+      if (densityEdge(tv, &e)) top -= e;
+      if (!door && densityEdge(bv, &e)) bottom += e;
+    } else {
+      const double margin = 0.3;
+      std::vector<double> lefts, rights, tops, bottoms;
+      std::vector<double> row_l(bmax - bmin + 1, -1e9), row_r(bmax - bmin + 1, 1e9);
+      std::vector<double> col_t(amax - amin + 1, 1e9), col_b(amax - amin + 1, -1e9);
+      for (const auto& p : sz) {
+        const double s = p.x(), z = p.y();
+        if (z > zr0 && z < zr1) {
+          const int row = std::clamp(static_cast<int>(std::floor((z - z0) / c)) - bmin, 0, bmax - bmin);
+          if (s < left + 0.5 * c && s > left - margin) row_l[row] = std::max(row_l[row], s);
+          if (s > right - 0.5 * c && s < right + margin) row_r[row] = std::min(row_r[row], s);
+        }
+        if (s > sr0 && s < sr1) {
+          const int col = std::clamp(static_cast<int>(std::floor((s - s0) / c)) - amin, 0, amax - amin);
+          if (z > top - 0.5 * c && z < top + margin) col_t[col] = std::min(col_t[col], z);
+          if (z < bottom + 0.5 * c && z > bottom - margin) col_b[col] = std::max(col_b[col], z);
+        }
+      }
+      for (double v : row_l) if (v > -1e8) lefts.push_back(v);
+      for (double v : row_r) if (v < 1e8) rights.push_back(v);
+      for (double v : col_t) if (v < 1e8) tops.push_back(v);
+      for (double v : col_b) if (v > -1e8) bottoms.push_back(v);
+      if (lefts.size() >= 2) left = median(lefts);
+      if (rights.size() >= 2) right = median(rights);
+      if (tops.size() >= 2) top = median(tops);
+      if (!door && bottoms.size() >= 2) bottom = median(bottoms);
+    }
     if (door) bottom = z0;
-    else if (densityEdge(bv, &e)) bottom += e;
     Opening o;
     o.kind = door ? "door" : "window";
     o.width = right - left;

@@ -6,6 +6,7 @@
 #include "bim_test_util.h"
 #include "robobim/bim/model.h"
 #include "robobim/bim/run_io.h"
+#include "robobim/common/cloud_io.h"
 #include "robobim/common/file_io.h"
 
 #include <cstdio>
@@ -49,15 +50,10 @@ std::vector<Eigen::Vector3d> roomPath() {
 const Scan& roomScan() {
   static const Scan s = robobim::bim::test::scanScene(room(), roomPath());
   if (const char* dump = std::getenv("BIM_TEST_DUMP_CLOUD")) {  // for tuning: the scan as a PLY
-    std::string body;
-    for (size_t i = 0; i < s.points.size(); ++i) {
-      body.append(reinterpret_cast<const char*>(s.points[i].data()), 12);
-      body.append(reinterpret_cast<const char*>(&s.times[i]), 8);
-    }
-    robobim::writeFileAtomic(dump, "ply\nformat binary_little_endian 1.0\nelement vertex " +
-                                       std::to_string(s.points.size()) +
-                                       "\nproperty float x\nproperty float y\nproperty float z\nproperty double time\n"
-                                       "end_header\n" + body);
+    robobim::CloudFile f;
+    for (const auto& p : s.points) f.points.push_back({p.x(), p.y(), p.z(), 0.0f});
+    f.times = s.times;
+    robobim::writeCloudPly(dump, f, "bim test room scan");
   }
   return s;
 }

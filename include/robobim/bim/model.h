@@ -70,6 +70,8 @@ struct BimParams {
   double min_opening_height = 0.3;    // [m]
   double min_hole_fill = 0.6;         // visible-empty share of the opening's rectangle
   double door_floor_gap = 0.12;       // [m] an opening starting this close to the floor is a door
+  int opening_edge_density = 0;       // edges: 0 = innermost point beside the hole (median over rows /
+                                      // columns), 1 = where the point density falls off (docs/bim.md)
   // Columns
   double column_cell = 0.05;          // [m]
   double max_column_size = 1.2;       // [m] footprint
@@ -110,6 +112,7 @@ void forEachParameter(BimParams& c, V&& v) {
   v("min_opening_height", c.min_opening_height);
   v("min_hole_fill", c.min_hole_fill);
   v("door_floor_gap", c.door_floor_gap);
+  v("opening_edge_density", c.opening_edge_density);
   v("column_cell", c.column_cell);
   v("max_column_size", c.max_column_size);
   v("column_ceiling_reach", c.column_ceiling_reach);
