@@ -224,8 +224,23 @@ def evaluate(name, run, truth, tools_env, bim_set=()):
     cm = match_columns(model, truth)
     out["columns_truth"], out["columns_extracted"], out["columns_matched"] = (
         len(truth.columns), len(model["columns"]), len(cm))
-    out["column_err_cm"] = [round(max(m["center_cm"], m["size_err_cm"]), 2) for _, _, m in cm]
+    # a column of the wrong shape (box for a cylinder) has no size error: its
+    # centre counts, and columns_shape_ok says it is wrong
+    out["column_err_cm"] = [round(max(m["center_cm"], m["size_err_cm"]) if m["shape_ok"] else m["center_cm"], 2)
+                            for _, _, m in cm]
+    out["columns_shape_ok"] = sum(bool(m["shape_ok"]) for _, _, m in cm)
     return out
+
+
+def finite(v):
+    """JSON has no inf/NaN: those (a failed round trip) become null."""
+    if isinstance(v, float) and not math.isfinite(v):
+        return None
+    if isinstance(v, dict):
+        return {k: finite(x) for k, x in v.items()}
+    if isinstance(v, (list, tuple)):
+        return [finite(x) for x in v]
+    return v
 
 
 def mx(rows, key):
@@ -307,6 +322,7 @@ def main():
         "slab_height_err_cm_max": mx(rows, "slab_height_err_cm"),
         "column_err_cm_max": mx(rows, "column_err_cm"),
         "columns_matched": sum(r["columns_matched"] for r in rows),
+        "columns_shape_ok": sum(r["columns_shape_ok"] for r in rows),
         "columns_truth": sum(r["columns_truth"] for r in rows),
         "drift_cm_max": mx(rows, "drift_cm"),
         "ifc_valid": bool(rows) and all(r["ifc_valid"] for r in rows),
@@ -320,10 +336,11 @@ def main():
         "bench_s": round(time.time() - t_start, 1),
         "per_world": rows,
     }
+    summary = finite(summary)
     with open(os.path.join(RESULTS, "summary.json"), "w") as fh:
         json.dump(summary, fh, indent=1)
     slim = {k: v for k, v in summary.items() if k != "per_world"}
-    print(json.dumps(slim))
+    print(json.dumps(slim, allow_nan=False))
     return 0 if rows else 1
 
 

@@ -34,6 +34,7 @@ def main(argv=None):
     ap.add_argument("--export", action="store_true", help="also write cloud.las and cloud.e57 first")
     ap.add_argument("--laz", action="store_true", help="with --export: cloud.laz too")
     ap.add_argument("--report", help="merge the outcome into this report.json")
+    ap.add_argument("--truth", metavar="WORLD", help="draw a simulator world's walls (its YAML) in red on the plan")
     a = ap.parse_args(argv)
     failed = set()
     if a.export and _step(a, "survey_export", _export):
@@ -145,8 +146,16 @@ def run(a):
         traj = os.path.join(a.run_dir, "trajectory.tum")
         if os.path.isfile(traj):
             path_xy = read_trajectory(traj).xyz[:, :2][::20]
+        truth_walls = None
+        if getattr(a, "truth", None):
+            from .truth import Truth
+            try:
+                truth_walls = [(w["a"], w["b"], w["thickness"]) for w in Truth(a.truth).walls]
+            except (OSError, KeyError, ValueError, TypeError) as e:
+                raise BimError("cannot read the world '%s': %s" % (a.truth, e))
         summary["plan"] = write_plan(os.path.join(out_dir, "plan.svg"), os.path.join(out_dir, "plan.png"), model,
-                                     path_xy=path_xy, title=os.path.basename(os.path.abspath(a.run_dir)))
+                                     path_xy=path_xy, truth_walls=truth_walls,
+                                     title=os.path.basename(os.path.abspath(a.run_dir)))
     summary["walls"] = len(model.get("walls", []))
     summary["openings"] = sum(len(w.get("openings", [])) for w in model.get("walls", []))
     summary["seconds"] = round(time.time() - t0, 3)
