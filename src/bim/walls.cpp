@@ -152,9 +152,14 @@ std::vector<WallFace> buildFaces(const std::vector<Eigen::Vector3f>& points, con
         if (std::abs(a.normal.dot(bm) - a.d) > params.coplanar_distance ||
             std::abs(b.normal.dot(am) - b.d) > params.coplanar_distance)
           continue;
-        if (std::min(a.z_max, b.z_max) - std::max(a.z_min, b.z_min) < 0.2) continue;
         double lo, hi;
         extentOn(a, b, &lo, &hi);
+        // side by side along the wall (overlapping in height, a gap between
+        // them such as a door), or with params.merge_stacked one above the
+        // other (the parts of a wall a drifted pose split by height)
+        const double z_overlap = std::min(a.z_max, b.z_max) - std::max(a.z_min, b.z_min);
+        const double u_overlap = std::min(a.u_max, hi) - std::max(a.u_min, lo);
+        if (z_overlap < 0.2 && !(params.merge_stacked && u_overlap >= 0.3)) continue;
         const double gap = std::max(lo - a.u_max, a.u_min - hi);
         if (gap > params.merge_gap) continue;
         a.indices.insert(a.indices.end(), b.indices.begin(), b.indices.end());

@@ -52,6 +52,7 @@ struct BimParams {
   double coplanar_distance = 0.03;    // [m]
   double merge_gap = 3.0;             // [m] coplanar faces this close along the line are one face
   double extend_gap = 0.3;            // [m] a face grows along its plane's points across gaps this long
+  int merge_stacked = 0;              // 1: coplanar faces one above the other (0.3 m along-wall overlap) merge too
   double min_face_length = 0.5;       // [m]
   double min_face_height = 1.2;       // [m]
   double ceiling_reach = 0.3;         // [m] a wall face's top is at most this far below the ceiling
@@ -95,6 +96,7 @@ void forEachParameter(BimParams& c, V&& v) {
   v("coplanar_distance", c.coplanar_distance);
   v("merge_gap", c.merge_gap);
   v("extend_gap", c.extend_gap);
+  v("merge_stacked", c.merge_stacked);
   v("min_face_length", c.min_face_length);
   v("min_face_height", c.min_face_height);
   v("ceiling_reach", c.ceiling_reach);
