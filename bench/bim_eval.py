@@ -160,7 +160,7 @@ def cloudcompare(run):
     return out
 
 
-def evaluate(name, run, truth, tools_env):
+def evaluate(name, run, truth, tools_env, bim_set=()):
     out = {"world": name}
     cloud = read_cloud(os.path.join(run, "cloud.ply"))
     out["points"] = len(cloud)
@@ -172,7 +172,10 @@ def evaluate(name, run, truth, tools_env):
         raise RuntimeError("export failed on %s: %s" % (name, open(os.path.join(run, "bench_export.log")).read()[-500:]))
     out.update(roundtrip(run, cloud))
     t0 = time.time()
-    rc = sh([os.path.join(ROOT, "scripts", "robobim"), "bim", run], os.path.join(run, "bench_bim.log"), env=tools_env)
+    cmd = [os.path.join(ROOT, "scripts", "robobim"), "bim", run]
+    for kv in bim_set:
+        cmd += ["--set", kv]
+    rc = sh(cmd, os.path.join(run, "bench_bim.log"), env=tools_env)
     out["bim_s"] = time.time() - t0
     if rc != 0:
         raise RuntimeError("bim failed on %s: %s" % (name, open(os.path.join(run, "bench_bim.log")).read()[-500:]))
@@ -221,8 +224,23 @@ def evaluate(name, run, truth, tools_env):
     cm = match_columns(model, truth)
     out["columns_truth"], out["columns_extracted"], out["columns_matched"] = (
         len(truth.columns), len(model["columns"]), len(cm))
-    out["column_err_cm"] = [round(max(m["center_cm"], m["size_err_cm"]), 2) for _, _, m in cm]
+    # a column of the wrong shape (box for a cylinder) has no size error: its
+    # centre counts, and columns_shape_ok says it is wrong
+    out["column_err_cm"] = [round(max(m["center_cm"], m["size_err_cm"]) if m["shape_ok"] else m["center_cm"], 2)
+                            for _, _, m in cm]
+    out["columns_shape_ok"] = sum(bool(m["shape_ok"]) for _, _, m in cm)
     return out
+
+
+def finite(v):
+    """JSON has no inf/NaN: those (a failed round trip) become null."""
+    if isinstance(v, float) and not math.isfinite(v):
+        return None
+    if isinstance(v, dict):
+        return {k: finite(x) for k, x in v.items()}
+    if isinstance(v, (list, tuple)):
+        return [finite(x) for x in v]
+    return v
 
 
 def mx(rows, key):
@@ -240,6 +258,8 @@ def main():
     ap.add_argument("--quick", action="store_true", help="single_room only")
     ap.add_argument("--rerun", action="store_true", help="drive the demo runs again")
     ap.add_argument("--world", action="append", help="only these worlds (names)")
+    ap.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
+                    help="extraction parameter for robobim bim (BimParams), e.g. opening_edge_density=1")
     a = ap.parse_args()
     os.makedirs(os.path.join(RESULTS, "runs"), exist_ok=True)
     tools_env = dict(os.environ)
@@ -258,7 +278,7 @@ def main():
         try:
             run, cached, secs = ensure_run(name, world, text, a.rerun, None)
             print("[bench bim] %s: %s" % (name, "cached run" if cached else "scanned in %.0f s" % secs), file=sys.stderr)
-            rows.append(evaluate(name, run, Truth(world), tools_env))
+            rows.append(evaluate(name, run, Truth(world), tools_env, a.set))
         except Exception as e:  # one world failing must not hide the others
             skipped[name] = "error: %s" % e
             print("[bench bim] %s: %s" % (name, e), file=sys.stderr)
@@ -287,6 +307,7 @@ def main():
                   r["columns_truth"], json.dumps(r["cloudcompare"])))
     summary = {
         "worlds": [r["world"] for r in rows],
+        "parameters": a.set,
         "skipped": skipped,
         "walls_recall_min": mn(rows, "walls_recall"),
         "walls_recall_all_min": mn(rows, "walls_recall_all"),
@@ -301,6 +322,7 @@ def main():
         "slab_height_err_cm_max": mx(rows, "slab_height_err_cm"),
         "column_err_cm_max": mx(rows, "column_err_cm"),
         "columns_matched": sum(r["columns_matched"] for r in rows),
+        "columns_shape_ok": sum(r["columns_shape_ok"] for r in rows),
         "columns_truth": sum(r["columns_truth"] for r in rows),
         "drift_cm_max": mx(rows, "drift_cm"),
         "ifc_valid": bool(rows) and all(r["ifc_valid"] for r in rows),
@@ -314,10 +336,11 @@ def main():
         "bench_s": round(time.time() - t_start, 1),
         "per_world": rows,
     }
+    summary = finite(summary)
     with open(os.path.join(RESULTS, "summary.json"), "w") as fh:
         json.dump(summary, fh, indent=1)
     slim = {k: v for k, v in summary.items() if k != "per_world"}
-    print(json.dumps(slim))
+    print(json.dumps(slim, allow_nan=False))
     return 0 if rows else 1
 
 

@@ -52,6 +52,7 @@ struct BimParams {
   double coplanar_distance = 0.03;    // [m]
   double merge_gap = 3.0;             // [m] coplanar faces this close along the line are one face
   double extend_gap = 0.3;            // [m] a face grows along its plane's points across gaps this long
+  int merge_stacked = 0;              // 1: coplanar faces one above the other (0.3 m along-wall overlap) merge too
   double min_face_length = 0.5;       // [m]
   double min_face_height = 1.2;       // [m]
   double ceiling_reach = 0.3;         // [m] a wall face's top is at most this far below the ceiling
@@ -70,6 +71,8 @@ struct BimParams {
   double min_opening_height = 0.3;    // [m]
   double min_hole_fill = 0.6;         // visible-empty share of the opening's rectangle
   double door_floor_gap = 0.12;       // [m] an opening starting this close to the floor is a door
+  int opening_edge_density = 0;       // edges: 0 = innermost point beside the hole (median over rows /
+                                      // columns), 1 = where the point density falls off (docs/bim.md)
   // Columns
   double column_cell = 0.05;          // [m]
   double max_column_size = 1.2;       // [m] footprint
@@ -93,6 +96,7 @@ void forEachParameter(BimParams& c, V&& v) {
   v("coplanar_distance", c.coplanar_distance);
   v("merge_gap", c.merge_gap);
   v("extend_gap", c.extend_gap);
+  v("merge_stacked", c.merge_stacked);
   v("min_face_length", c.min_face_length);
   v("min_face_height", c.min_face_height);
   v("ceiling_reach", c.ceiling_reach);
@@ -110,6 +114,7 @@ void forEachParameter(BimParams& c, V&& v) {
   v("min_opening_height", c.min_opening_height);
   v("min_hole_fill", c.min_hole_fill);
   v("door_floor_gap", c.door_floor_gap);
+  v("opening_edge_density", c.opening_edge_density);
   v("column_cell", c.column_cell);
   v("max_column_size", c.max_column_size);
   v("column_ceiling_reach", c.column_ceiling_reach);
