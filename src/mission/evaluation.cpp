@@ -8,6 +8,8 @@
 #include "robobim/sim/ray_caster.h"
 #include "robobim/sim/world.h"
 
+#include <Eigen/Eigenvalues>
+
 #include <algorithm>
 #include <atomic>
 #include <chrono>
@@ -125,11 +127,14 @@ class PointHash {
   }
   bool anyWithin(const Vec3& q, double r) const {
     const double r2 = r * r;
-    const int64_t c[3] = {cellOf(q.x()), cellOf(q.y()), cellOf(q.z())};
-    for (int dz = -1; dz <= 1; ++dz)
-      for (int dy = -1; dy <= 1; ++dy)
-        for (int dx = -1; dx <= 1; ++dx) {
-          auto it = ranges_.find(pack(c[0] + dx, c[1] + dy, c[2] + dz));
+    // Exactly the voxels the query's bounding box overlaps (2 x 2 x 2 at
+    // most with a voxel of 2 r).
+    const int64_t lo[3] = {cellOf(q.x() - r), cellOf(q.y() - r), cellOf(q.z() - r)};
+    const int64_t hi[3] = {cellOf(q.x() + r), cellOf(q.y() + r), cellOf(q.z() + r)};
+    for (int64_t z = lo[2]; z <= hi[2]; ++z)
+      for (int64_t y = lo[1]; y <= hi[1]; ++y)
+        for (int64_t x = lo[0]; x <= hi[0]; ++x) {
+          auto it = ranges_.find(pack(x, y, z));
           if (it == ranges_.end()) continue;
           for (uint32_t k = it->second.first; k < it->second.second; ++k)
             if ((pts_[order_[k]].cast<double>() - q).squaredNorm() <= r2) return true;
@@ -156,6 +161,14 @@ struct Sample {
   sim::Surface label;
 };
 
+// A block of neighbouring samples of one triangle (samples[begin, end)), in
+// the parallelogram `corner` of the triangle's plane.
+struct Patch {
+  Vec3 corner[4];
+  int triangle;
+  size_t begin, end;
+};
+
 double median(std::vector<double> v) {
   if (v.empty()) return NAN;
   const size_t m = v.size() / 2;
@@ -177,25 +190,75 @@ double pathLength(const std::vector<TrajectorySample>& t) {
   return l;
 }
 
-// Measures a line from the cloud: the median position along the line of the
-// points near each end.
+// One end of a measurement line: the surface there, fitted as a plane to the
+// points within line_band of the line and line_end_window of the truth end,
+// intersected with the line. Returns the position along the line [m] (NaN
+// with too few points). The fit starts from the median position along the
+// line and is refitted (least squares) without the points farther than
+// three robust sigmas from the plane (a reveal, a corner, a stray return),
+// so the end is located to sigma / sqrt(points) from the whole patch, not
+// from the few points in a thin band around the line.
+double measureEnd(const std::vector<Vec3>& pts, const Vec3& d, int* used) {
+  *used = static_cast<int>(pts.size());
+  if (pts.size() < 5) return NAN;
+  Vec3 n = d;
+  std::vector<double> s(pts.size());
+  for (size_t k = 0; k < pts.size(); ++k) s[k] = pts[k].dot(d);
+  double offset = median(s);  // plane n . p = offset
+  std::vector<double> res(pts.size()), ares;
+  for (int iter = 0; iter < 4; ++iter) {
+    for (size_t k = 0; k < pts.size(); ++k) res[k] = n.dot(pts[k]) - offset;
+    ares.resize(res.size());
+    for (size_t k = 0; k < res.size(); ++k) ares[k] = std::abs(res[k]);
+    const double mad = median(ares);
+    const double keep = std::max(3.0 * 1.4826 * mad, 1e-4);
+    Vec3 c = Vec3::Zero();
+    size_t m = 0;
+    for (size_t k = 0; k < pts.size(); ++k)
+      if (std::abs(res[k]) <= keep) c += pts[k], ++m;
+    if (m < 5) break;
+    c /= static_cast<double>(m);
+    Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
+    for (size_t k = 0; k < pts.size(); ++k)
+      if (std::abs(res[k]) <= keep) cov += (pts[k] - c) * (pts[k] - c).transpose();
+    const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(cov);
+    Vec3 nn = es.eigenvectors().col(0);
+    if (nn.dot(d) < 0) nn = -nn;
+    // A patch too small or too thin across to define a normal: keep the line's.
+    if (es.eigenvalues()(1) > 1e-12 && nn.dot(d) > std::cos(45 * M_PI / 180)) n = nn;
+    offset = n.dot(c);
+    *used = static_cast<int>(m);
+  }
+  return offset / n.dot(d);
+}
+
+// Measures a line from the cloud: the distance between its two end surfaces
+// along it (measureEnd).
 void measure(MeasurementLine& l, const std::vector<Eigen::Vector3f>& cloud, const EvaluationConfig& c) {
   const Vec3 d = (l.to - l.from) / l.truth;
-  std::vector<double> sa, sb;
+  std::vector<Vec3> pa, pb;
   for (const auto& pf : cloud) {
     const Vec3 p = pf.cast<double>() - l.from;
     const double s = p.dot(d);
+    if (s < -c.line_end_window || s > l.truth + c.line_end_window) continue;
     if ((p - s * d).norm() > c.line_band) continue;
-    if (std::abs(s) <= c.line_end_window) sa.push_back(s);
-    else if (std::abs(s - l.truth) <= c.line_end_window) sb.push_back(s);
+    if (std::abs(s) <= c.line_end_window) pa.push_back(p);
+    else if (std::abs(s - l.truth) <= c.line_end_window) pb.push_back(p);
   }
-  l.points_from = static_cast<int>(sa.size());
-  l.points_to = static_cast<int>(sb.size());
-  if (sa.size() < 5 || sb.size() < 5) {
-    l.note = "too few points at an end (" + std::to_string(sa.size()) + " / " + std::to_string(sb.size()) + ")";
+  l.points_from = static_cast<int>(pa.size());
+  l.points_to = static_cast<int>(pb.size());
+  if (pa.size() < 5 || pb.size() < 5) {
+    l.note =
+        "too few points at an end (" + std::to_string(pa.size()) + " / " + std::to_string(pb.size()) + ")";
     return;
   }
-  l.measured = median(sb) - median(sa);
+  int used_a = 0, used_b = 0;
+  const double sa = measureEnd(pa, d, &used_a), sb = measureEnd(pb, d, &used_b);
+  if (!std::isfinite(sa) || !std::isfinite(sb)) {
+    l.note = "no surface fits the points at an end";
+    return;
+  }
+  l.measured = sb - sa;
   l.error = l.measured - l.truth;
   l.error_pct = std::abs(l.error) / l.truth * 100.0;
 }
@@ -314,8 +377,10 @@ EvaluationResult evaluateRun(const EvaluationInputs& in, const sim::World& world
         viewpoints.emplace_back(p.x(), p.y(), c.lidar_height);
       }
 
-  // Surface samples.
+  // Surface samples, in patches of about 0.25 m (blocks of the subdivision).
   std::vector<Sample> samples;
+  std::vector<Patch> patches;
+  const int block = std::max(1, static_cast<int>(std::lround(0.25 / c.sample_spacing)));
   for (size_t t = 0; t < mesh.size(); ++t) {
     const auto& tri = mesh.triangles[t];
     const Vec3 a = mesh.vertices[tri[0]].cast<double>(), b = mesh.vertices[tri[1]].cast<double>(),
@@ -325,57 +390,135 @@ EvaluationResult evaluateRun(const EvaluationInputs& in, const sim::World& world
     const Vec3 nrm = (b - a).cross(cc - a).normalized();
     const double lmax = std::max({(b - a).norm(), (cc - a).norm(), (cc - b).norm()});
     const int n = std::max(1, static_cast<int>(std::ceil(lmax / c.sample_spacing)));
-    std::vector<Vec3> pts;
-    for (int i = 0; i < n; ++i)
-      for (int j = 0; i + j < n; ++j) {
-        // Centroids of the sub-triangles of the n x n subdivision (upright ones).
-        const double u = (i + 1.0 / 3) / n, v = (j + 1.0 / 3) / n;
-        pts.push_back(a + u * (b - a) + v * (cc - a));
-        if (i + j + 1 < n) pts.push_back(a + ((i + 2.0 / 3) / n) * (b - a) + ((j + 2.0 / 3) / n) * (cc - a));
+    const double sample_area = area / (static_cast<double>(n) * n);  // n^2 sub-triangles
+    auto at = [&](double u, double v) { return Vec3(a + (u / n) * (b - a) + (v / n) * (cc - a)); };
+    for (int bi = 0; bi < n; bi += block)
+      for (int bj = 0; bi + bj < n; bj += block) {
+        Patch pa;
+        pa.triangle = static_cast<int>(t);
+        pa.begin = samples.size();
+        const int ei = std::min(n, bi + block), ej = std::min(n, bj + block);
+        pa.corner[0] = at(bi, bj);
+        pa.corner[1] = at(ei, bj);
+        pa.corner[2] = at(ei, ej);
+        pa.corner[3] = at(bi, ej);
+        for (int i = bi; i < ei; ++i)
+          for (int j = bj; j < ej && i + j < n; ++j) {
+            // Centroids of the sub-triangles of the n x n subdivision (upright and inverted).
+            samples.push_back({at(i + 1.0 / 3, j + 1.0 / 3), nrm, sample_area, mesh.labels[t]});
+            if (i + j + 1 < n)
+              samples.push_back({at(i + 2.0 / 3, j + 2.0 / 3), nrm, sample_area, mesh.labels[t]});
+          }
+        pa.end = samples.size();
+        if (pa.end > pa.begin) patches.push_back(pa);
       }
-    for (const Vec3& p : pts) samples.push_back({p, nrm, area / pts.size(), mesh.labels[t]});
   }
   // Observable and covered, per sample.
   const sim::RayCaster caster(mesh);
-  const PointHash hash(in.cloud, std::max(c.completeness_distance, 0.01));
+  const PointHash hash(in.cloud, std::max(2 * c.completeness_distance, 0.01));
   const double cos_max = std::cos(c.max_incidence_deg * M_PI / 180.0);
   const int ring_max = static_cast<int>(std::ceil(c.lidar_range / (vf * ga.resolution()))) + 1;
   std::vector<uint8_t> observable(samples.size(), 0), covered(samples.size(), 0);
-  pool.parallelFor(samples.size(), 256, [&](size_t b, size_t e) {
-    for (size_t k = b; k < e; ++k) {
-      const Sample& s = samples[k];
-      Cell cell;
-      int I, J;
-      {
-        // Coarse viewpoint cell of the sample (may lie outside the grid).
-        const double gx = (s.p.x() - truth.origin.x) / ga.resolution(), gy = (s.p.y() - truth.origin.y) / ga.resolution();
-        I = static_cast<int>(std::floor(gx / vf));
-        J = static_cast<int>(std::floor(gy / vf));
-      }
-      (void)cell;
-      int tests = 0;
-      bool vis = false;
-      for (int ring = 0; ring <= ring_max && !vis && tests < c.max_view_tests; ++ring)
-        for (int dj = -ring; dj <= ring && !vis && tests < c.max_view_tests; ++dj)
-          for (int di = -ring; di <= ring && !vis && tests < c.max_view_tests; ++di) {
-            if (std::max(std::abs(di), std::abs(dj)) != ring) continue;
-            const int ii = I + di, jj = J + dj;
-            if (ii < 0 || jj < 0 || ii >= vw || jj >= vh) continue;
-            const int v = vp_of[static_cast<size_t>(jj) * vw + ii];
-            if (v < 0) continue;
-            const Vec3 d = s.p - viewpoints[v];
-            const double dn = d.norm();
-            if (dn > c.lidar_range || dn < c.lidar_min_range) continue;
-            if (std::abs(d.dot(s.n)) / dn < cos_max) continue;
-            ++tests;
-            sim::Ray ray;
-            ray.origin = viewpoints[v].cast<float>();
-            ray.direction = (d / dn).cast<float>();
-            ray.t_max = static_cast<float>(dn - 0.01);
-            if (!caster.cast(ray).hit()) vis = true;
+  // A patch is hidden from a viewpoint when the rays from its four corners
+  // to the viewpoint all hit the same triangle, with every corner at least
+  // 11 mm behind that triangle's plane: the patch's projection from the
+  // viewpoint onto the plane is the convex hull of the four hits, inside the
+  // triangle, so every sample's ray (less its first centimetre) crosses it.
+  // One test per patch and viewpoint instead of a ray per sample for the
+  // surfaces nothing sees (outer faces, wall tops); inconclusive: per sample.
+  auto patchHidden = [&](const Patch& pa, const Vec3& vp) {
+    int occluder = -1;
+    for (const Vec3& q : pa.corner) {
+      const Vec3 d = vp - q;
+      const double dn = d.norm();
+      if (dn < 0.05) return false;
+      sim::Ray ray;
+      ray.origin = (q + 0.005 * d / dn).cast<float>();
+      ray.direction = (d / dn).cast<float>();
+      ray.t_max = static_cast<float>(dn - 0.005);
+      const sim::RayHit h = caster.cast(ray);
+      if (!h.hit() || h.triangle == pa.triangle || (occluder >= 0 && h.triangle != occluder)) return false;
+      occluder = h.triangle;
+    }
+    const Vec3 on = caster.normal(occluder).cast<double>();
+    const Vec3 o = mesh.vertices[mesh.triangles[occluder][0]].cast<double>();
+    const double side_v = on.dot(vp - o);
+    for (const Vec3& q : pa.corner) {
+      const double side_q = on.dot(q - o);
+      if (side_q * side_v >= 0 || std::abs(side_q) < 0.011) return false;
+    }
+    return true;
+  };
+  pool.parallelFor(patches.size(), 8, [&](size_t pb, size_t pe) {
+    std::vector<int8_t> hidden(viewpoints.size(), -1);  // of the current patch: -1 not tested yet
+    std::vector<int> touched;
+    for (size_t pk = pb; pk < pe; ++pk) {
+      const Patch& pa = patches[pk];
+      for (int v : touched) hidden[v] = -1;
+      touched.clear();
+      for (size_t k = pa.begin; k < pa.end; ++k) {
+        const Sample& s = samples[k];
+        int I, J;
+        {
+          // Coarse viewpoint cell of the sample (may lie outside the grid).
+          const double gx = (s.p.x() - truth.origin.x) / ga.resolution(),
+                       gy = (s.p.y() - truth.origin.y) / ga.resolution();
+          I = static_cast<int>(std::floor(gx / vf));
+          J = static_cast<int>(std::floor(gy / vf));
+        }
+        int tests = 0;
+        bool vis = false;
+        // Rings of viewpoint cells around the sample's, nearest first; only
+        // the ring's perimeter, and no ring beyond the viewpoint grid.
+        const int ring_lim = std::min(ring_max, std::max({I, vw - 1 - I, J, vh - 1 - J}));
+        for (int ring = 0; ring <= ring_lim && !vis && tests < c.max_view_tests; ++ring)
+          for (int dj = -ring; dj <= ring && !vis && tests < c.max_view_tests; ++dj) {
+            const int jj = J + dj;
+            if (jj < 0 || jj >= vh) continue;
+            const int step = (std::abs(dj) == ring || ring == 0) ? 1 : 2 * ring;
+            for (int di = -ring; di <= ring && !vis && tests < c.max_view_tests; di += step) {
+              const int ii = I + di;
+              if (ii < 0 || ii >= vw) continue;
+              const int v = vp_of[static_cast<size_t>(jj) * vw + ii];
+              if (v < 0) continue;
+              const Vec3 d = viewpoints[v] - s.p;
+              const double dn = d.norm();
+              if (dn > c.lidar_range || dn < c.lidar_min_range) continue;
+              if (std::abs(d.dot(s.n)) / dn < cos_max) continue;
+              ++tests;
+              if (hidden[v] < 0) {
+                hidden[v] = patchHidden(pa, viewpoints[v]) ? 1 : 0;
+                touched.push_back(v);
+              }
+              if (hidden[v]) continue;
+              // From the sample towards the viewpoint (the same segment, less
+              // the centimetre at the sample): an occluder next to the sample
+              // (the wall behind an outer face) ends the traversal at once.
+              const Vec3 u = d / dn;
+              sim::Ray ray;
+              ray.origin = (s.p + 0.01 * u).cast<float>();
+              ray.direction = u.cast<float>();
+              ray.t_max = static_cast<float>(dn - 0.01);
+              if (!caster.cast(ray).hit()) vis = true;
+            }
           }
-      observable[k] = vis;
-      if (vis) covered[k] = hash.anyWithin(s.p, c.completeness_distance);
+        observable[k] = vis;
+        if (vis) covered[k] = hash.anyWithin(s.p, c.completeness_distance);
+        if (!vis && k == pa.begin) {
+          // The first sample sees nothing: when the whole patch is hidden from
+          // every viewpoint in range, so are its other samples.
+          bool all = true;
+          for (size_t v = 0; v < viewpoints.size() && all; ++v) {
+            if ((viewpoints[v] - s.p).norm() > c.lidar_range + 0.5) continue;
+            if (hidden[v] < 0) {
+              hidden[v] = patchHidden(pa, viewpoints[v]) ? 1 : 0;
+              touched.push_back(static_cast<int>(v));
+            }
+            all = hidden[v] == 1;
+          }
+          if (all) break;  // observable[] stays 0 for the rest of the patch
+        }
+      }
     }
   });
   for (size_t k = 0; k < samples.size(); ++k) {
