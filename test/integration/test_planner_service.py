@@ -15,6 +15,7 @@ import time
 import unittest
 
 import rospy
+import tf2_ros
 import rostest
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import PoseStamped, Twist
@@ -70,6 +71,13 @@ class PlannerServiceTest(unittest.TestCase):
         cls.plan = rospy.ServiceProxy("/planner/plan_path", PlanPath)
         cls.map = Latest("/map", OccupancyGrid)
         cls.assertIsNotNone(cls, cls.map.wait(timeout=30), "no latched /map from map_file")
+        # The planner's service comes up before the static map -> base_link of
+        # the robot_pose node may exist (another process): wait for the TF the
+        # planner reads, then give its listener a moment to have it too.
+        buf = tf2_ros.Buffer()
+        cls.tf_listener = tf2_ros.TransformListener(buf)
+        buf.lookup_transform("map", "base_link", rospy.Time(0), rospy.Duration(30))
+        time.sleep(0.5)
 
     def request(self, goal, start=None, budget=3.0, forward_only=False, execute=False):
         req = PlanPathRequest()
