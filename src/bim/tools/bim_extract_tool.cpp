@@ -3,6 +3,7 @@
 // IFC and the floor plan from the JSON.
 #include "robobim/bim/model.h"
 #include "robobim/bim/run_io.h"
+#include "robobim/common/cli_args.h"
 #include "robobim/common/file_io.h"
 #include "robobim/common/robot_model.h"
 
@@ -42,12 +43,10 @@ int main(int argc, char** argv) {
   std::string run, cloud_path, traj_path, out, urdf, robot_yaml, segments_out;
   bim::BimParams params;
   try {
-    for (int i = 1; i < argc; ++i) {
-      const std::string a = argv[i];
-      auto next = [&]() -> std::string {
-        if (i + 1 >= argc) throw std::invalid_argument(a + " needs a value");
-        return argv[++i];
-      };
+    // The argv walk and "needs a value" are common/cli_args.h's.
+    for (cli::Args args(argc, argv); args.next();) {
+      const std::string a = args.arg();
+      auto next = [&args] { return args.value(); };
       if (a == "-h" || a == "--help") {
         usage(std::cout);
         return 0;

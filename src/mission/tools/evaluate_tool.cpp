@@ -1,6 +1,7 @@
 // robobim evaluate RUN_DIR --world WORLD: scores a run folder against its
 // simulator world (accuracy, completeness, Table 5.2-style measurements,
 // explored share, path length, mission time); RUN_DIR/evaluation.json.
+#include "robobim/common/cli_args.h"
 #include "robobim/common/file_io.h"
 #include "robobim/common/occupancy_grid.h"
 #include "robobim/common/robot_model.h"
@@ -68,12 +69,10 @@ int main(int argc, char** argv) {
   EvaluationConfig c;
   double lidar_height = -1;
   try {
-    for (int i = 1; i < argc; ++i) {
-      const std::string a = argv[i];
-      auto next = [&]() -> std::string {
-        if (i + 1 >= argc) throw std::invalid_argument(a + " needs a value");
-        return argv[++i];
-      };
+    // The argv walk and "needs a value" are common/cli_args.h's.
+    for (cli::Args args(argc, argv); args.next();) {
+      const std::string a = args.arg();
+      auto next = [&args] { return args.value(); };
       if (a == "-h" || a == "--help") {
         usage(std::cout);
         return 0;
